@@ -1,0 +1,70 @@
+"""Benchmark of the steady-state numerical solver (book Ch. 3).
+
+Prints, for several grids: the time of one solve (fields stored, as the explorer asks for it, and
+forces only), the cost of a batched Gough curve in ns per bristle evaluation, and the error of the
+forces against the closed forms (3.31) (rectangle) and the row-by-row ellipse solution.
+
+Run:  python benchmarks/bench_steady.py [--repeat 50] [--points 200]
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import numpy as np
+
+from patchviz.core import closed, table_6_1
+from patchviz.core.grid import make_grid
+from patchviz.core.steady import march, solve_numerical
+
+
+def best_time(fn, repeat: int) -> float:
+    fn()  # warm-up (JIT, caches)
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=50)
+    ap.add_argument("--points", type=int, default=200)
+    args = ap.parse_args()
+    print(
+        f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, python {platform.python_version()}"
+    )
+    grids = [(50, 20), (100, 40), (200, 80), (400, 160)]
+    pts = [(0.0, 0.1), (0.1, 0.1), (0.2, -0.05)]
+    print(
+        f"{'shape':12s} {'grid':>9s} {'1 solve+fields':>15s} {'1 solve':>9s} {'batch ns/bristle':>17s} "
+        f"{'max |dF|/muFz':>14s} {'max |dMz|/muFz a':>17s}"
+    )
+    for shape in ("rectangular", "elliptical"):
+        p = table_6_1(shape)
+        for n_xi, n_eta in grids:
+            g = make_grid(p, n_xi, n_eta)
+            t_fields = best_time(lambda p=p, g=g: solve_numerical(p, 0.05, 0.1, 1.0, grid=g), args.repeat)
+            t_one = best_time(lambda p=p, g=g: march(p, 0.05, 0.1, 1.0, g), args.repeat)
+            sy = np.linspace(-0.6, 0.6, args.points)
+            t_b = best_time(lambda p=p, g=g, sy=sy: march(p, 0.05, sy, 1.0, g), max(3, args.repeat // 10))
+            ns_b = t_b / (args.points * n_eta * n_xi) * 1e9
+            ef = em = 0.0
+            for sx, syv in pts:
+                ex = closed.translational(p, sx, syv)
+                r = march(p, sx, syv, 0.0, g)
+                ef = max(ef, abs(float(r["Fx"]) - ex.Fx), abs(float(r["Fy"]) - ex.Fy))
+                em = max(em, abs(float(r["Mz"]) - ex.Mz))
+            mufz = p.mu * p.Fz
+            print(
+                f"{shape:12s} {n_xi:4d}x{n_eta:<4d} {t_fields * 1e3:12.3f} ms {t_one * 1e3:6.3f} ms "
+                f"{ns_b:17.1f} {ef / mufz:14.2e} {em / (mufz * p.a):17.2e}"
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,234 @@
+"""Public API: ``solve`` one scenario, ``sweep`` a batch of slip points in one vectorised call.
+
+Both take a :class:`patchviz.scenario.Scenario`, a path to a TOML/JSON scenario file, or a dict
+of the same schema. The route is chosen by ``[solve] method``: "closed_form" (Sects. 3.2-3.5,
+an error when none applies), "numerical" (the march of :mod:`patchviz.core.steady`) or "auto"
+(the closed form when one applies exactly, the numerical solver otherwise).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .core import closed, slips
+from .core.grid import make_grid
+from .core.result import SteadyResult
+from .core.steady import solve_numerical
+from .scenario import Scenario, load_scenario
+
+METHODS = ("auto", "closed_form", "numerical")
+THEORETICAL_KEYS = ("sigma_x", "sigma_y", "phi", "phi_gamma", "phi_psi")
+PRACTICAL_KEYS = ("kappa_x", "kappa_y", "alpha", "alpha_deg", "phi", "phi_gamma", "phi_psi")
+GEOMETRICAL_KEYS = ("kappa_x", "alpha", "alpha_deg", "gamma", "gamma_deg", "phi_psi")
+SWEEP_KEYS = tuple(dict.fromkeys(THEORETICAL_KEYS + PRACTICAL_KEYS + GEOMETRICAL_KEYS))
+
+
+def _coerce(scenario: Scenario | str | os.PathLike | Mapping) -> Scenario:
+    if isinstance(scenario, Scenario):
+        return scenario
+    return load_scenario(scenario)
+
+
+def _check_theory(scn: Scenario) -> None:
+    if scn.solve.theory != "classic":
+        raise ValueError(f"solve.theory = {scn.solve.theory!r} is not available; valid values: 'classic'")
+
+
+def _route(
+    scn: Scenario, sigma_x: Any, sigma_y: Any, phi: Any, method: str, fields: bool, richardson: bool = False
+) -> SteadyResult:
+    if method not in METHODS:
+        raise ValueError(f"solve.method = {method!r} is not valid; valid values: {', '.join(METHODS)}")
+    params = scn.tyre
+    n_xi, n_eta = scn.solve.grid
+    grid = make_grid(params, n_xi, n_eta)
+    if method in ("auto", "closed_form"):
+        try:
+            return closed.closed_form(params, sigma_x, sigma_y, phi, grid=grid if fields else None)
+        except ValueError:
+            if method == "closed_form":
+                raise
+    return solve_numerical(params, sigma_x, sigma_y, phi, grid=grid, fields=fields, richardson=richardson)
+
+
+def solve(
+    scenario: Scenario | str | os.PathLike | Mapping,
+    *,
+    method: str | None = None,
+    fields: bool = True,
+) -> SteadyResult:
+    """Solve the steady state of one scenario.
+
+    Returns a :class:`~patchviz.core.result.SteadyResult` (forces in N, Mz in N·m about O, fields
+    on the (ξ, η) grid, edges as polylines) whose ``to_dict()`` holds the keys of
+    ``patchviz solve --json``. ``method`` overrides ``[solve] method``.
+    """
+    scn = _coerce(scenario)
+    _check_theory(scn)
+    s = scn.slip
+    res = _route(scn, s.sigma_x, s.sigma_y, s.phi, method or scn.solve.method, fields)
+    _check_finite(res)
+    return res
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A batch of steady states: ``inputs`` holds the swept keys (their own units), ``result``
+    the batched :class:`SteadyResult` (arrays of the sweep's shape)."""
+
+    inputs: dict[str, np.ndarray]
+    result: SteadyResult
+    definition: str
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __getattr__(self, name: str) -> Any:
+        if name in ("inputs", "result", "definition", "extra"):
+            raise AttributeError(name)
+        return getattr(self.result, name)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(np.shape(self.result.Fx))
+
+    def to_dict(self) -> dict[str, Any]:
+        d = self.result.to_dict()
+        d.update({k: np.asarray(v).tolist() for k, v in self.inputs.items()})
+        d["definition"] = self.definition
+        return d
+
+
+def _theoretical_batch(scn: Scenario, overrides: dict[str, np.ndarray]) -> tuple[str, np.ndarray, ...]:
+    """Combine the scenario's slip spec with swept arrays and convert to theoretical slips."""
+    spec = scn.slip
+    keys = set(overrides)
+    definition = spec.definition
+    if keys & {"sigma_x", "sigma_y"}:
+        definition = "theoretical"
+    elif keys & {"gamma", "gamma_deg"}:
+        definition = "geometrical"
+    elif keys & {"kappa_x", "kappa_y", "alpha", "alpha_deg"} and definition == "theoretical":
+        definition = "practical"
+    allowed = {"theoretical": THEORETICAL_KEYS, "practical": PRACTICAL_KEYS, "geometrical": GEOMETRICAL_KEYS}[
+        definition
+    ]
+    for k in keys:
+        if k not in allowed:
+            raise ValueError(
+                f"sweep key {k!r} does not belong to {definition} slips; valid keys: {', '.join(allowed)}"
+            )
+    t = scn.tyre
+    if definition == "theoretical" and spec.definition != "theoretical":
+        base = {
+            "sigma_x": spec.sigma_x,
+            "sigma_y": spec.sigma_y,
+            "phi_gamma": spec.phi_gamma,
+            "phi_psi": spec.phi_psi,
+        }
+    elif definition == spec.definition:
+        base = dict(spec.values)
+    else:  # theoretical scenario swept in practical or geometrical slips
+        kx, ky = slips.theoretical_to_practical(spec.sigma_x, spec.sigma_y)
+        if definition == "practical":
+            base = {"kappa_x": kx, "kappa_y": ky, "phi_gamma": spec.phi_gamma, "phi_psi": spec.phi_psi}
+        else:
+            kxg, al, ga, pp = slips.theoretical_to_geometrical(
+                spec.sigma_x, spec.sigma_y, spec.phi_gamma, spec.phi_psi, t.Rr, t.eps_gamma
+            )
+            base = {"kappa_x": kxg, "alpha": al, "gamma": ga, "phi_psi": pp}
+    v = {k: np.asarray(val, dtype=float) for k, val in base.items()}
+    for k, arr in overrides.items():
+        if k.endswith("_deg"):
+            v.pop(k[:-4], None)
+        elif k + "_deg" in v:
+            v.pop(k + "_deg")
+        if k == "phi":
+            v.pop("phi_gamma", None)
+            v.pop("phi_psi", None)
+        if k in ("phi_gamma", "phi_psi"):
+            v.pop("phi", None)
+        v[k] = arr
+
+    def g(name: str) -> np.ndarray:
+        if name in v:
+            return v[name]
+        if name.endswith("_deg"):
+            return np.asarray(0.0)
+        if name + "_deg" in v:
+            return np.deg2rad(v[name + "_deg"])
+        return np.asarray(0.0)
+
+    def gang(name: str) -> np.ndarray:
+        return np.deg2rad(v[name + "_deg"]) if name + "_deg" in v else g(name)
+
+    def spin() -> np.ndarray:
+        return v["phi"] if "phi" in v else g("phi_gamma") + g("phi_psi")
+
+    if definition == "theoretical":
+        return definition, g("sigma_x"), g("sigma_y"), spin()
+    if definition == "practical":
+        kappa_y = np.tan(gang("alpha")) if ("alpha" in v or "alpha_deg" in v) else g("kappa_y")
+        sx, sy = slips.practical_to_theoretical(g("kappa_x"), kappa_y)
+        return definition, sx, sy, spin()
+    sx, sy, pg, pp = slips.geometrical_to_theoretical(
+        g("kappa_x"), gang("alpha"), gang("gamma"), g("phi_psi"), t.Rr, t.eps_gamma
+    )
+    return definition, sx, sy, np.asarray(pg) + np.asarray(pp)
+
+
+def sweep(
+    scenario: Scenario | str | os.PathLike | Mapping,
+    *,
+    method: str | None = None,
+    richardson: bool = False,
+    **arrays: Any,
+) -> SweepResult:
+    """Evaluate a batch of slip points in one vectorised call.
+
+    Give one slip key as an array (a curve) or two (a grid, ``indexing="ij"``: the first key
+    varies along axis 0), e.g. ``sweep(scn, sigma_y=np.linspace(-0.5, 0.5, 101))`` or
+    ``sweep(scn, kappa_x=..., alpha_deg=...)``. Keys: the scenario slip keys (theoretical,
+    practical or geometrical; angles in rad, or ``*_deg``). The other slips keep the
+    scenario's values. Returns a :class:`SweepResult` with arrays under the keys of ``solve``.
+    """
+    scn = _coerce(scenario)
+    _check_theory(scn)
+    if not arrays:
+        raise ValueError(
+            f"sweep needs one or two slip keys given as arrays; valid keys: {', '.join(SWEEP_KEYS)}"
+        )
+    if len(arrays) > 2:
+        raise ValueError(f"sweep takes one or two slip keys, got {len(arrays)}: {', '.join(arrays)}")
+    unknown = [k for k in arrays if k not in SWEEP_KEYS]
+    if unknown:
+        raise ValueError(f"sweep key {unknown[0]!r} is not a slip key; valid keys: {', '.join(SWEEP_KEYS)}")
+    vals = {}
+    for k, a in arrays.items():
+        arr = np.asarray(a, dtype=float)
+        if arr.ndim != 1 or arr.size == 0:
+            raise ValueError(f"sweep key {k} must be a non-empty 1-D array, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"sweep key {k} holds non-finite values; valid range: finite numbers")
+        vals[k] = arr
+    if len(vals) == 2:
+        (k1, a1), (k2, a2) = vals.items()
+        g1, g2 = np.meshgrid(a1, a2, indexing="ij")
+        vals = {k1: g1, k2: g2}
+    definition, sx, sy, ph = _theoretical_batch(scn, vals)
+    sx, sy, ph = np.broadcast_arrays(sx, sy, ph)
+    res = _route(scn, sx, sy, ph, method or scn.solve.method, fields=False, richardson=richardson)
+    _check_finite(res)
+    return SweepResult(inputs=vals, result=res, definition=definition)
+
+
+def _check_finite(res: SteadyResult) -> None:
+    for name in ("Fx", "Fy", "Mz", "adhesion_fraction"):
+        a = np.asarray(getattr(res, name))
+        if not np.all(np.isfinite(a)):
+            raise ValueError(
+                f"the solution has non-finite {name}; check the inputs (slips and tyre parameters)"
+            )

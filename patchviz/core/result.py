@@ -1,0 +1,229 @@
+"""Result objects of the steady-state solvers (book Sects. 2.5, 3.2-3.5).
+
+A :class:`SteadyResult` carries labelled arrays: the slip inputs, the forces Fx, Fy (N) and the
+self-aligning moment Mz (N·m, about O, (2.24b) on the undeformed configuration), the adhesion
+fraction, and for a single operating point the fields on the (ξ, η) grid and the edges as
+polylines. Batched results (a Gough curve) hold arrays with the batch shape.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .grid import PatchGrid
+from .params import TyreParams
+
+EDGE_KINDS = ("leading", "trailing", "sliding", "adhesion")
+
+
+@dataclass(frozen=True)
+class Edge:
+    """A polyline in the road plane: ``points`` is (N, 2) of (x, y) in m."""
+
+    kind: str
+    points: np.ndarray
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "points": self.points.tolist()}
+
+
+@dataclass(frozen=True)
+class Fields:
+    """Fields on the grid nodes, each (n_eta, n_xi + 1) (or batch + that).
+
+    xi, eta, x, y : coordinates, m (3.5).  qz : pressure, Pa (3.9).
+    ux, uy : bristle deflection, m.  qx, qy : shear stress q_t = K_t u_t, Pa (2.5).
+    vs : magnitude of the nondimensional micro-sliding velocity |v̄s| (2.3), (3.10); times Vr
+        gives m/s.  adhesion : True where the bristle adheres (2.4a).
+    """
+
+    xi: np.ndarray
+    eta: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    qz: np.ndarray
+    ux: np.ndarray
+    uy: np.ndarray
+    qx: np.ndarray
+    qy: np.ndarray
+    vs: np.ndarray
+    adhesion: np.ndarray
+
+    @property
+    def qt(self) -> np.ndarray:
+        """|q_t|, Pa."""
+        return np.hypot(self.qx, self.qy)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: np.asarray(getattr(self, k)).tolist() for k in FIELD_NAMES}
+
+
+FIELD_NAMES = ("xi", "eta", "x", "y", "qz", "ux", "uy", "qx", "qy", "vs", "adhesion")
+
+
+@dataclass(frozen=True)
+class SteadyResult:
+    """Steady-state solution for one operating point or a batch of them.
+
+    ``method`` is the route actually used ("closed_form" or "numerical"); ``model`` names the
+    closed form or the numerical scheme; ``equations`` lists the book's equation numbers that
+    apply to this solution.
+    """
+
+    params: TyreParams
+    sigma_x: np.ndarray
+    sigma_y: np.ndarray
+    phi: np.ndarray
+    Fx: np.ndarray
+    Fy: np.ndarray
+    Mz: np.ndarray
+    adhesion_fraction: np.ndarray
+    method: str
+    model: str
+    equations: tuple[str, ...] = ()
+    grid: PatchGrid | None = None
+    fields: Fields | None = None
+    edges: tuple[Edge, ...] = field(default_factory=tuple)
+
+    @property
+    def Ft(self) -> np.ndarray:
+        """|F_t|, N."""
+        return np.hypot(self.Fx, self.Fy)
+
+    @property
+    def Ft_over_muFz(self) -> np.ndarray:
+        """|F_t| / (μFz); 0 for vanishing sliding (μ = ∞)."""
+        mu = self.params.mu
+        return self.Ft / (mu * self.params.Fz) if np.isfinite(mu) else np.zeros_like(self.Ft)
+
+    @property
+    def trail(self) -> np.ndarray:
+        """Pneumatic trail tp = −Mz/Fy, m (3.17); 0 where Fy = 0."""
+        fy = np.asarray(self.Fy, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(np.abs(fy) > 1e-12 * self.params.Fz, -np.asarray(self.Mz) / fy, 0.0)
+        return t
+
+    def adhesion_length(self) -> np.ndarray:
+        """Adhesion length on the row nearest the centre line, m (λad of (3.28))."""
+        if self.fields is None or self.grid is None:
+            return np.full(np.shape(self.Fx), np.nan)
+        j = int(np.argmin(np.abs(self.grid.eta)))
+        return np.asarray(self.adhesion_fraction_rows()[..., j] * self.grid.xiT[j])
+
+    def adhesion_fraction_rows(self) -> np.ndarray:
+        if self.fields is None or self.grid is None:
+            raise ValueError("row adhesion fractions need the fields (solve a single point)")
+        adh = np.asarray(self.fields.adhesion, dtype=float)
+        w = np.full(adh.shape[-1], 1.0)
+        w[0] = w[-1] = 0.5
+        return (adh * w).sum(-1) / (adh.shape[-1] - 1)
+
+    def to_dict(self, fields: bool = False) -> dict[str, Any]:
+        """Plain-Python dict: the keys of ``patchviz solve --json`` (SI units)."""
+
+        def conv(v: Any) -> Any:
+            a = np.asarray(v, dtype=float)
+            return float(a) if a.ndim == 0 else a.tolist()
+
+        p = self.params
+        d: dict[str, Any] = {
+            "Fx": conv(self.Fx),
+            "Fy": conv(self.Fy),
+            "Mz": conv(self.Mz),
+            "Ft": conv(self.Ft),
+            "Ft_over_muFz": conv(self.Ft_over_muFz),
+            "trail": conv(self.trail),
+            "adhesion_fraction": conv(self.adhesion_fraction),
+            "sigma_x": conv(self.sigma_x),
+            "sigma_y": conv(self.sigma_y),
+            "phi": conv(self.phi),
+            "sigma_cr": p.sigma_cr,
+            "phi_cr": p.phi_cr,
+            "C_sigma": p.C_sigma,
+            "method": self.method,
+            "model": self.model,
+            "equations": list(self.equations),
+        }
+        if self.fields is not None and np.ndim(self.Fx) == 0:
+            d["adhesion_length"] = conv(self.adhesion_length())
+        if self.edges:
+            d["edges"] = [e.to_dict() for e in self.edges]
+        if fields and self.fields is not None:
+            d["fields"] = self.fields.to_dict()
+        return d
+
+
+# ---------------------------------------------------------------------- helpers used by solvers
+def outline_edges(params: TyreParams, n: int = 64) -> tuple[Edge, Edge]:
+    """Leading and trailing edges (3.3), (3.4) as polylines, m."""
+    if params.shape == "rectangular" or params.thin:
+        y = np.array([-params.b, params.b])
+        xl = np.full(2, params.a)
+    else:
+        y = params.b * np.cos(np.linspace(np.pi, 0.0, n))
+        xl = params.a * np.sqrt(np.clip(1.0 - (y / params.b) ** 2, 0.0, None))
+    return (
+        Edge("leading", np.column_stack([xl, y])),
+        Edge("trailing", np.column_stack([-xl, y])),
+    )
+
+
+def edges_from_excess(grid: PatchGrid, excess: np.ndarray, tol: float = 0.0) -> list[Edge]:
+    """Sliding and adhesion edges from the trial excess e = |q_trial| − μqz on the nodes.
+
+    e <= tol means adhesion (2.2a). A sliding edge (2.22) is where e crosses 0 upwards along ξ,
+    an adhesion edge where it crosses downwards; the crossing is located by linear interpolation
+    between nodes. The k-th crossing of a kind in adjacent rows is joined into one polyline.
+    """
+    e = np.asarray(excess, dtype=float)
+    slide = e > tol
+    out: list[Edge] = []
+    for kind, cross in (
+        ("sliding", ~slide[:, :-1] & slide[:, 1:]),
+        ("adhesion", slide[:, :-1] & ~slide[:, 1:]),
+    ):
+        rows, cols = np.nonzero(cross)
+        if rows.size == 0:
+            continue
+        e0 = e[rows, cols] - tol
+        e1 = e[rows, cols + 1] - tol
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(e0 != e1, e0 / (e0 - e1), 0.5)
+        t = np.clip(t, 0.0, 1.0)
+        xi = grid.xi[rows, cols] + t * grid.h[rows]
+        x = grid.xL[rows] - xi
+        y = grid.eta[rows]
+        # rank of each crossing within its row
+        first = np.searchsorted(rows, rows, side="left")
+        rank = np.arange(rows.size) - first
+        for k in range(int(rank.max()) + 1):
+            sel = rank == k
+            r = rows[sel]
+            pts = np.column_stack([x[sel], y[sel]])
+            # break the polyline where rows are not contiguous
+            breaks = np.nonzero(np.diff(r) > 1)[0] + 1
+            for seg in np.split(pts, breaks):
+                out.append(Edge(kind, seg))
+    return out
+
+
+def adhesion_fraction_from_excess(grid: PatchGrid, excess: np.ndarray, tol: float = 0.0) -> np.ndarray:
+    """Share of the patch area in adhesion (2.4a), second-order accurate.
+
+    ``excess`` is (..., n_eta, n_xi + 1). In each cell the adhesion share is 1 or 0 when both
+    nodes agree and the linearly interpolated share where e changes sign.
+    """
+    e = np.asarray(excess, dtype=float) - tol
+    e0, e1 = e[..., :-1], e[..., 1:]
+    a0, a1 = e0 <= 0.0, e1 <= 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(e0 != e1, e0 / (e0 - e1), 0.5)
+    t = np.clip(t, 0.0, 1.0)
+    share = np.where(a0 & a1, 1.0, np.where(~a0 & ~a1, 0.0, np.where(a0, t, 1.0 - t)))
+    row_len = share.mean(-1)  # fraction of each row
+    row_area = grid.xiT * grid.width
+    return (row_len * row_area).sum(-1) / row_area.sum()

@@ -1,0 +1,295 @@
+"""General numerical steady-state solver of the classic brush theory (book Sects. 2.1-2.5, 3.2).
+
+Each row η of the patch is marched from the leading edge ξ = 0 (where u_t = 0, BC (3.12)/(2.18))
+to the trailing edge ξT(η) on the grid of :mod:`patchviz.core.grid`. One step has two parts:
+
+1. the adhesion update of (3.11), integrated exactly over the cell (its right-hand side is linear
+   in ξ):  u_trial = u_i + ∫ (σ + Aϕ (xL − ξ, η)ᵀ) dξ, i.e.
+   Δux = (σx − ϕη) h,   Δuy = σy h + ϕ h (xL − (ξi + ξi+1)/2);
+2. the friction limit (2.2a)/(2.2b) with the sliding direction (2.3) and (3.19), applied as the
+   exact return mapping of the Coulomb flow rule: if |K_t u_trial| <= μ qz the bristle adheres,
+   otherwise u = u_trial + h v̄s with K_t u = −μ qz v̄s/|v̄s|, i.e. u = (I + λK_t)⁻¹ u_trial with
+   λ >= 0 fixing |K_t u| = μ qz (radial return for an isotropic tread, a scalar Newton solve for
+   an anisotropic one).
+
+Sliding therefore starts and stops by itself, and re-adhesion (the adhesion edges of pure spin,
+Sect. 3.4) comes out without being imposed. Forces and moment follow from (2.5) and (2.24) with
+the trapezoid rule along ξ and the midpoint rule across η.
+
+The march is compiled with numba (one kernel for fields, the same kernel without storage for
+batches), vectorised over rows and over batches of slip points: a whole Gough curve is one call.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .grid import PatchGrid, make_grid
+from .params import TyreParams
+from .result import (
+    Edge,
+    Fields,
+    SteadyResult,
+    adhesion_fraction_from_excess,
+    edges_from_excess,
+    outline_edges,
+)
+
+try:  # numba is a runtime dependency; the guard only keeps import errors readable
+    from numba import njit
+except ImportError as exc:  # pragma: no cover
+    raise ImportError("patchviz needs numba for its steady-state solver: pip install numba") from exc
+
+EQUATIONS = ("2.2a", "2.2b", "2.3", "2.5", "2.24a", "2.24b", "3.10", "3.11", "3.12", "3.19")
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _march(
+    sx, sy, ph, kx, ky, mu, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out
+):  # pragma: no cover
+    """Kernel: sx, sy, ph (B,); xL, eta, h, width (R,); qz (R, N+1); out (B, 4) = Fx, Fy, Mz, A_adh.
+
+    When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o (B, R, N+1) (ex = trial excess
+    |K u_trial| − μqz − tol, <= 0 in adhesion; ``tol`` absorbs round-off where qz = 0).
+    """
+    nb = sx.shape[0]
+    nr = qz.shape[0]
+    nn = qz.shape[1]
+    iso = kx == ky
+    unlimited = math.isinf(mu)  # vanishing sliding (3.11): never sliding
+    for b in range(nb):
+        fx = 0.0
+        fy = 0.0
+        mz = 0.0
+        aad = 0.0
+        sxb = sx[b]
+        syb = sy[b]
+        phb = ph[b]
+        for j in range(nr):
+            hj = h[j]
+            wj = width[j]
+            xl = xL[j]
+            et = eta[j]
+            dux = (sxb - phb * et) * hj  # (3.11) x-component, exact over the cell
+            ux = 0.0
+            uy = 0.0
+            e_prev = 0.0
+            if store:
+                ux_o[b, j, 0] = 0.0
+                uy_o[b, j, 0] = 0.0
+                vs_o[b, j, 0] = 0.0
+                ex_o[b, j, 0] = 0.0
+            rfx = 0.0
+            rfy = 0.0
+            rmz = 0.0
+            radh = 0.0
+            for i in range(1, nn):
+                xim = (i - 0.5) * hj
+                px = ux
+                py = uy
+                tx = ux + dux
+                ty = uy + syb * hj + phb * hj * (xl - xim)  # (3.11) y-component
+                qtx = kx * tx
+                qty = ky * ty
+                qn = math.sqrt(qtx * qtx + qty * qty)
+                lim = math.inf if unlimited else mu * qz[j, i]
+                e = qn - lim - tol
+                if e <= 0.0:  # adhesion (2.2a)
+                    ux = tx
+                    uy = ty
+                    vs = 0.0
+                else:  # sliding (2.2b), exact return mapping
+                    if iso:
+                        f = lim / qn
+                        ux = tx * f
+                        uy = ty * f
+                    elif lim <= 0.0:
+                        ux = 0.0
+                        uy = 0.0
+                    else:
+                        # Newton on F(λ) = 1/|K u(λ)| − 1/(μqz), u(λ) = (I + λK)⁻¹ u_trial:
+                        # F is linear in λ for an isotropic tread, nearly so otherwise
+                        lam = 0.0
+                        for _ in range(60):
+                            dx = 1.0 + lam * kx
+                            dy = 1.0 + lam * ky
+                            gx = kx * tx / dx
+                            gy = ky * ty / dy
+                            r = math.sqrt(gx * gx + gy * gy)
+                            dr = -(gx * gx * kx / dx + gy * gy * ky / dy) / r
+                            step = (1.0 / r - 1.0 / lim) / (-dr / (r * r))
+                            lam -= step
+                            if abs(step) <= 1e-14 * abs(lam):
+                                break
+                        ux = tx / (1.0 + lam * kx)
+                        uy = ty / (1.0 + lam * ky)
+                    vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj  # |v̄s|, (3.10)
+                # cell quadrature: trapezoid, split at the sliding edge (2.22) when one lies in
+                # the cell (the integrand has a kink there); adhesion share by linear
+                # interpolation of the excess
+                a0 = e_prev <= 0.0
+                a1 = e <= 0.0
+                qx = kx * ux
+                qy = ky * uy
+                x = xl - i * hj
+                mq = x * qy - et * qx  # (2.24b) on the undeformed configuration
+                pqx = kx * px
+                pqy = ky * py
+                xp = x + hj
+                pm = xp * pqy - et * pqx
+                if a0 and a1:
+                    radh += 1.0
+                    rfx += 0.5 * (pqx + qx)
+                    rfy += 0.5 * (pqy + qy)
+                    rmz += 0.5 * (pm + mq)
+                elif a0:
+                    t = e_prev / (e_prev - e)
+                    radh += t
+                    kqx = pqx + t * (kx * tx - pqx)
+                    kqy = pqy + t * (ky * ty - pqy)
+                    km = (xp - t * hj) * kqy - et * kqx
+                    rfx += 0.5 * (t * (pqx + kqx) + (1.0 - t) * (kqx + qx))
+                    rfy += 0.5 * (t * (pqy + kqy) + (1.0 - t) * (kqy + qy))
+                    rmz += 0.5 * (t * (pm + km) + (1.0 - t) * (km + mq))
+                else:
+                    if a1:
+                        radh += 1.0 - e_prev / (e_prev - e)
+                    rfx += 0.5 * (pqx + qx)
+                    rfy += 0.5 * (pqy + qy)
+                    rmz += 0.5 * (pm + mq)
+                e_prev = e
+                if store:
+                    ux_o[b, j, i] = ux
+                    uy_o[b, j, i] = uy
+                    vs_o[b, j, i] = vs
+                    ex_o[b, j, i] = e
+            aw = hj * wj
+            fx += rfx * aw
+            fy += rfy * aw
+            mz += rmz * aw
+            aad += radh * aw
+        out[b, 0] = fx
+        out[b, 1] = fy
+        out[b, 2] = mz
+        out[b, 3] = aad
+
+
+def adhesion_tolerance(params: TyreParams) -> float:
+    """Stress tolerance (Pa) of the adhesion test |K u_trial| <= μqz: 1e-10 μqz* (0 for μ = ∞).
+
+    Without it round-off makes the bristle at the trailing edge (qz = 0, u = 0 exactly in
+    theory) count as sliding.
+    """
+    return 0.0 if math.isinf(params.mu) else 1e-10 * params.mu * params.qz_star
+
+
+def _as_batch(*vals: object) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    arrs = np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in vals])
+    shape = arrs[0].shape
+    flat = [np.ascontiguousarray(a.reshape(-1)) for a in arrs]
+    for name, a in zip(("sigma_x", "sigma_y", "phi"), flat):
+        if not np.all(np.isfinite(a)):
+            bad = a[~np.isfinite(a)][0]
+            raise ValueError(f"{name} = {bad!r} is not finite; valid range: finite real numbers")
+    return shape, flat
+
+
+def march(
+    params: TyreParams,
+    sigma_x: object,
+    sigma_y: object,
+    phi: object,
+    grid: PatchGrid,
+    store: bool = False,
+) -> dict[str, np.ndarray]:
+    """Run the compiled march; returns raw arrays (forces (B,), and node fields when ``store``)."""
+    shape, (sx, sy, ph) = _as_batch(sigma_x, sigma_y, phi)
+    nb = sx.size
+    out = np.zeros((nb, 4))
+    if store:
+        fshape = (nb,) + grid.shape
+        ux, uy, vs, ex = (np.empty(fshape) for _ in range(4))
+    else:
+        ux = uy = vs = ex = np.empty((1, 1, 1))
+    _march(
+        sx, sy, ph, float(params.kx), float(params.ky), float(params.mu), adhesion_tolerance(params),
+        np.ascontiguousarray(grid.xL), np.ascontiguousarray(grid.eta), np.ascontiguousarray(grid.h),
+        np.ascontiguousarray(grid.width), np.ascontiguousarray(grid.qz_march), store, ux, uy, vs, ex, out,
+    )  # fmt: skip
+    res = {
+        "shape": np.array(shape, dtype=int),
+        "Fx": out[:, 0].reshape(shape),
+        "Fy": out[:, 1].reshape(shape),
+        "Mz": out[:, 2].reshape(shape),
+        "adhesion_area": out[:, 3].reshape(shape),
+    }
+    if store:
+        res.update(ux=ux.reshape(shape + grid.shape), uy=uy.reshape(shape + grid.shape),
+                   vs=vs.reshape(shape + grid.shape), excess=ex.reshape(shape + grid.shape))  # fmt: skip
+    return res
+
+
+def solve_numerical(
+    params: TyreParams,
+    sigma_x: object = 0.0,
+    sigma_y: object = 0.0,
+    phi: object = 0.0,
+    grid: PatchGrid | None = None,
+    n_xi: int = 100,
+    n_eta: int = 40,
+    fields: bool | None = None,
+    richardson: bool = False,
+) -> SteadyResult:
+    """Solve the steady state numerically for scalar or array slips (σx, σy, ϕ).
+
+    Parameters are SI: slips dimensionless, ϕ in 1/m. ``fields`` (default: True for a single
+    point) stores the node fields and edges. ``richardson`` combines the grid with one of half
+    the cells per row, F = 2F_h − F_2h, which removes the first-order error of the return mapping
+    when the sliding direction rotates (combined slip with spin); it affects forces only.
+    Returns a :class:`SteadyResult` with method "numerical".
+    """
+    if grid is None:
+        grid = make_grid(params, n_xi, n_eta)
+    shape = np.broadcast(np.asarray(sigma_x), np.asarray(sigma_y), np.asarray(phi)).shape
+    if fields is None:
+        fields = shape == ()
+    r = march(params, sigma_x, sigma_y, phi, grid, store=fields)
+    Fx, Fy, Mz = r["Fx"], r["Fy"], r["Mz"]
+    if richardson:
+        coarse = make_grid(params, max(2, grid.n_xi // 2), grid.n_eta)
+        rc = march(params, sigma_x, sigma_y, phi, coarse, store=False)
+        ratio = grid.n_xi / coarse.n_xi
+        Fx, Fy, Mz = (
+            (ratio * f - fc) / (ratio - 1.0) for f, fc in ((Fx, rc["Fx"]), (Fy, rc["Fy"]), (Mz, rc["Mz"]))
+        )
+    row_area = float((grid.xiT * grid.width).sum())
+    fld = None
+    edges: tuple[Edge, ...] = tuple(outline_edges(params))
+    if fields:
+        ux, uy = r["ux"], r["uy"]
+        ex = r["excess"]
+        adh = ex <= 0.0
+        bshape = ux.shape
+        fld = Fields(
+            xi=np.broadcast_to(grid.xi, bshape), eta=np.broadcast_to(grid.y, bshape),
+            x=np.broadcast_to(grid.x, bshape), y=np.broadcast_to(grid.y, bshape),
+            qz=np.broadcast_to(grid.qz_march, bshape), ux=ux, uy=uy, qx=params.kx * ux, qy=params.ky * uy,
+            vs=r["vs"], adhesion=adh,
+        )  # fmt: skip
+        if shape == ():
+            edges = edges + tuple(edges_from_excess(grid, ex))
+            adh_frac = adhesion_fraction_from_excess(grid, ex)
+        else:
+            adh_frac = r["adhesion_area"] / row_area
+    else:
+        adh_frac = r["adhesion_area"] / row_area
+    sxa, sya, pha = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (sigma_x, sigma_y, phi)))
+    return SteadyResult(
+        params=params, sigma_x=sxa, sigma_y=sya, phi=pha,
+        Fx=np.asarray(Fx), Fy=np.asarray(Fy), Mz=np.asarray(Mz),
+        adhesion_fraction=np.asarray(adh_frac, dtype=float),
+        method="numerical", model="march-richardson" if richardson else "march",
+        equations=EQUATIONS, grid=grid, fields=fld, edges=edges,
+    )  # fmt: skip

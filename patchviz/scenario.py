@@ -1,0 +1,856 @@
+"""Scenario files: one operating point of the brush tyre, as TOML or JSON (schema version 1).
+
+A scenario holds the tyre (book Sects. 2.2, 3.1-3.4), the slips (Sect. 1.2: theoretical (1.6),
+practical (1.9) or geometrical (1.12) slips) and the solver options. TOML and JSON share one
+schema::
+
+    schema_version = 1                  # required; 1 is the only supported version
+
+    [meta]                              # optional strings
+    title = "..."
+    description = "..."
+    reference = "Fig. 3.1"
+    note = "what to look at"
+
+    [tyre]
+    shape = "rectangular"               # or "elliptical"
+    a = 0.075                           # half-length, m
+    b = 0.05                            # half-width, m
+    Fz = 3000.0                         # vertical load, N
+    mu = 1.0                            # > 0; inf (JSON: "inf") = vanishing sliding
+    C_sigma = 3.0e4                     # exactly one of: k | kx and ky (N/m^3) | C_sigma (N)
+    # Cx = 6.0e5                        # carcass stiffnesses, N/m: both or neither
+    # Cy = 2.4e5
+    # Rr = 0.3                          # rolling radius, m (default 0.3)
+    # eps_gamma = 0.0                   # camber reduction factor in [0, 1) (default 0)
+    # thin = false                      # thin-tyre line model (Sect. 3.4), rectangle only
+
+    [slip]                              # optional; missing values are 0
+    # definition = "theoretical"        # or "practical" / "geometrical"; inferred from the keys
+    sigma_x = 0.0                       # theoretical: sigma_x, sigma_y, phi | phi_gamma, phi_psi (1/m)
+    sigma_y = 0.1                       # practical: kappa_x, kappa_y | alpha | alpha_deg, spin as above
+    phi = 0.0                           # geometrical: kappa_x, alpha | alpha_deg, gamma | gamma_deg, phi_psi
+
+    [solve]                             # optional
+    theory = "classic"
+    method = "auto"                     # or "closed_form" / "numerical"
+    grid = [100, 40]                    # [n_xi, n_eta]
+
+Angles are in radians unless the key ends in ``_deg``. A spin given as ``phi`` alone is taken as
+pure turn spin (phi_gamma = 0, phi_psi = phi); the classic theory only uses the sum ϕ = ϕγ + ϕψ.
+Practical and geometrical slips are converted with :mod:`patchviz.core.slips` ((1.10), (1.11),
+(1.7)); the user's own keys are kept, so saving and loading a scenario gives it back exactly.
+
+Every error is a :class:`ValueError` whose message names the key with its section
+(``tyre.mu``), the offending value and the valid range.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import os
+import re
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from .core import slips
+from .core.grid import MAX_GRID_POINTS, validate_grid
+from .core.params import SHAPES, TyreParams
+
+SCHEMA_VERSION = 1
+MAX_FILE_BYTES = 1_000_000
+SECTIONS = ("meta", "tyre", "slip", "solve")
+META_KEYS = ("title", "description", "reference", "note")
+TYRE_KEYS = ("shape", "a", "b", "Fz", "mu", "k", "kx", "ky", "C_sigma", "Cx", "Cy", "Rr", "eps_gamma", "thin")
+STIFFNESS_KEYS = ("k", "kx", "ky", "C_sigma")
+DEFINITIONS = ("theoretical", "practical", "geometrical")
+SLIP_KEYS: dict[str, tuple[str, ...]] = {
+    "theoretical": ("sigma_x", "sigma_y", "phi", "phi_gamma", "phi_psi"),
+    "practical": ("kappa_x", "kappa_y", "alpha", "alpha_deg", "phi", "phi_gamma", "phi_psi"),
+    "geometrical": ("kappa_x", "alpha", "alpha_deg", "gamma", "gamma_deg", "phi_psi"),
+}
+ALL_SLIP_KEYS = tuple(dict.fromkeys(k for keys in SLIP_KEYS.values() for k in keys))
+# keys of one group are alternatives: at most one of them may be given
+_SLIP_GROUPS = (
+    ("phi", "phi_gamma"),
+    ("phi", "phi_psi"),
+    ("kappa_y", "alpha", "alpha_deg"),
+    ("gamma", "gamma_deg"),
+)
+THEORIES = ("classic",)
+METHODS = ("auto", "closed_form", "numerical")
+DEFAULT_GRID = (100, 40)
+_INF_STRINGS = ("inf", "+inf", "infinity", "+infinity")
+
+
+# ---------------------------------------------------------------------------------------------
+# value checks
+def _is_number(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+
+def _num(name: str, value: Any, valid: str, ok: Any = math.isfinite, inf_string: bool = False) -> float:
+    """``value`` as a float if it is a number (not a bool) with ``ok(v)``; else a ValueError."""
+    if inf_string and isinstance(value, str) and value.strip().lower() in _INF_STRINGS:
+        value = math.inf
+    if not _is_number(value):
+        raise ValueError(f"{name} = {value!r} is not a number ({type(value).__name__}); valid range: {valid}")
+    try:
+        v = float(value)
+    except (OverflowError, ValueError):
+        raise ValueError(f"{name} = {value!r} is out of range; valid range: {valid}") from None
+    if math.isnan(v) or not ok(v):
+        raise ValueError(f"{name} = {value!r} is out of range; valid range: {valid}")
+    return v
+
+
+def _choice(name: str, value: Any, valid: Iterable[str]) -> str:
+    valid = tuple(valid)
+    if not isinstance(value, str) or value not in valid:
+        raise ValueError(
+            f"{name} = {value!r} is not valid; valid values: {', '.join(repr(v) for v in valid)}"
+        )
+    return value
+
+
+def _text(name: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise ValueError(f"{name} = {value!r} is not a string ({type(value).__name__}); valid: a string")
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ValueError(
+            f"{name} = {value!r} is not valid text; valid: a string without lone surrogates"
+        ) from None
+    return value
+
+
+def _table(name: str, value: Any) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{name} = {value!r} is not a table; valid: a table [{name}] of key = value pairs")
+    for k in value:
+        if not isinstance(k, str):
+            raise ValueError(f"{name} has a key {k!r} that is not a string; valid: string keys")
+    return value
+
+
+def _unknown(section: str, table: Mapping[str, Any], valid: Iterable[str]) -> None:
+    valid = tuple(valid)
+    for k in table:
+        if k not in valid:
+            raise ValueError(
+                f"{section}.{k} is not a known key; valid keys in [{section}]: {', '.join(valid)}"
+            )
+
+
+_POS = "> 0 and finite"
+
+
+# ---------------------------------------------------------------------------------------------
+# [tyre]
+_TYRE_NUMBERS: dict[str, tuple[str, Any, str]] = {
+    # key: (valid-range text, predicate, unit)
+    "a": (_POS, lambda v: math.isfinite(v) and v > 0, "m"),
+    "b": (_POS, lambda v: math.isfinite(v) and v > 0, "m"),
+    "Fz": (_POS, lambda v: math.isfinite(v) and v > 0, "N"),
+    "mu": ("> 0 (inf allowed: vanishing sliding)", lambda v: v > 0, ""),
+    "k": (_POS, lambda v: math.isfinite(v) and v > 0, "N/m^3"),
+    "kx": (_POS, lambda v: math.isfinite(v) and v > 0, "N/m^3"),
+    "ky": (_POS, lambda v: math.isfinite(v) and v > 0, "N/m^3"),
+    "C_sigma": (_POS, lambda v: math.isfinite(v) and v > 0, "N"),
+    "Cx": (_POS, lambda v: math.isfinite(v) and v > 0, "N/m"),
+    "Cy": (_POS, lambda v: math.isfinite(v) and v > 0, "N/m"),
+    "Rr": (_POS, lambda v: math.isfinite(v) and v > 0, "m"),
+    "eps_gamma": ("[0, 1)", lambda v: 0.0 <= v < 1.0, ""),
+}
+
+
+def _tyre_from_table(table: Any) -> tuple[TyreParams, dict[str, Any]]:
+    """Validate a [tyre] table: the parameters and the normalised table (floats, given keys only)."""
+    t = _table("tyre", table)
+    _unknown("tyre", t, TYRE_KEYS)
+    spec: dict[str, Any] = {}
+    for key in ("shape", "a", "b", "Fz", "mu"):
+        if key not in t:
+            if key == "shape":
+                raise ValueError("tyre.shape is missing; valid values: 'rectangular', 'elliptical'")
+            rng, _, unit = _TYRE_NUMBERS[key]
+            raise ValueError(f"tyre.{key} is missing; valid range: {rng}" + (f" ({unit})" if unit else ""))
+    for key in TYRE_KEYS:
+        if key not in t:
+            continue
+        v = t[key]
+        if key == "shape":
+            spec[key] = _choice("tyre.shape", v, SHAPES)
+        elif key == "thin":
+            if not isinstance(v, bool):
+                raise ValueError(f"tyre.thin = {v!r} is not a boolean; valid values: true, false")
+            spec[key] = v
+        else:
+            rng, ok, unit = _TYRE_NUMBERS[key]
+            spec[key] = _num(
+                f"tyre.{key}", v, rng + (f" ({unit})" if unit else ""), ok, inf_string=key == "mu"
+            )
+    forms = [keys for keys in (("k",), ("kx", "ky"), ("C_sigma",)) if any(x in spec for x in keys)]
+    if len(forms) != 1:
+        got = ", ".join(k for k in STIFFNESS_KEYS if k in spec) or "none"
+        raise ValueError(
+            "tyre: give exactly one tread stiffness: tyre.k (N/m^3), tyre.kx and tyre.ky (N/m^3) or "
+            f"tyre.C_sigma (N); got {got}"
+        )
+    for x, y in (("kx", "ky"), ("ky", "kx")):
+        if x in spec and y not in spec:
+            raise ValueError(
+                f"tyre.{y} is missing: an anisotropic tread needs tyre.kx and tyre.ky (> 0, N/m^3)"
+            )
+    for x, y in (("Cx", "Cy"), ("Cy", "Cx")):
+        if x in spec and y not in spec:
+            raise ValueError(
+                f"tyre.{y} is missing: a compliant carcass needs tyre.Cx and tyre.Cy (> 0, N/m); "
+                "give both or neither (rigid carcass)"
+            )
+    if spec.get("thin", False) and spec["shape"] != "rectangular":
+        raise ValueError(
+            f"tyre.thin = true with tyre.shape = {spec['shape']!r}: the thin-tyre line model (Sect. 3.4) "
+            "is defined on the rectangular patch; valid: tyre.shape = 'rectangular' or tyre.thin = false"
+        )
+    try:
+        params = TyreParams.create(**spec)
+    except ValueError as e:  # cross-field checks of TyreParams
+        raise ValueError(f"tyre: {e}") from None
+    return params, spec
+
+
+def _tyre_table_of(params: TyreParams) -> dict[str, Any]:
+    """A [tyre] table that rebuilds ``params`` exactly (k for an isotropic tread, else kx, ky)."""
+    d: dict[str, Any] = {
+        "shape": params.shape,
+        "a": params.a,
+        "b": params.b,
+        "Fz": params.Fz,
+        "mu": params.mu,
+    }
+    if params.isotropic:
+        d["k"] = params.kx
+    else:
+        d["kx"], d["ky"] = params.kx, params.ky
+    if params.Cx is not None:
+        d["Cx"], d["Cy"] = params.Cx, params.Cy
+    d.update(Rr=params.Rr, eps_gamma=params.eps_gamma, thin=params.thin)
+    return d
+
+
+# ---------------------------------------------------------------------------------------------
+# [slip]
+_RIGHT = math.pi / 2.0
+
+
+def _slip_value(key: str, v: Any) -> float:
+    name = f"slip.{key}"
+    if key == "kappa_x":
+        return _num(name, v, "> -1 and finite", lambda x: math.isfinite(x) and x > -1.0)
+    if key in ("alpha", "gamma"):
+        return _num(name, v, "|x| < pi/2 rad (90 deg)", lambda x: abs(x) < _RIGHT)
+    if key in ("alpha_deg", "gamma_deg"):
+        return _num(name, v, "|x| < 90 deg", lambda x: abs(x) < 90.0)
+    unit = " (1/m)" if key.startswith("phi") else ""
+    return _num(name, v, "finite" + unit)
+
+
+def _infer_definition(keys: Iterable[str]) -> str:
+    candidates = set(DEFINITIONS)
+    seen: list[str] = []
+    for k in keys:
+        defs = {d for d in DEFINITIONS if k in SLIP_KEYS[d]}
+        if not candidates & defs:
+            prev = ", ".join(f"slip.{s}" for s in seen)
+            raise ValueError(
+                f"slip.{k} ({'/'.join(d for d in DEFINITIONS if d in defs)} slips) "
+                f"cannot be mixed with {prev}; "
+                "use one slip definition: theoretical (sigma_x, sigma_y, phi | phi_gamma, phi_psi), "
+                "practical (kappa_x, kappa_y | alpha | alpha_deg, phi | phi_gamma, phi_psi) or "
+                "geometrical (kappa_x, alpha | alpha_deg, gamma | gamma_deg, phi_psi)"
+            )
+        candidates &= defs
+        seen.append(k)
+    return next(d for d in DEFINITIONS if d in candidates)
+
+
+def _slip_from_table(table: Any, Rr: float = 0.3, eps_gamma: float = 0.0) -> SlipSpec:
+    t = _table("slip", table)
+    _unknown("slip", t, ("definition", *ALL_SLIP_KEYS))
+    if "definition" in t:
+        definition = _choice("slip.definition", t["definition"], DEFINITIONS)
+        allowed = SLIP_KEYS[definition]
+        for k in t:
+            if k != "definition" and k not in allowed:
+                raise ValueError(
+                    f"slip.{k} is not a {definition} slip; valid keys for slip.definition = {definition!r}: "
+                    f"{', '.join(allowed)} (change slip.definition to use {k})"
+                )
+    else:
+        definition = _infer_definition(t)
+    for group in _SLIP_GROUPS:
+        given = [k for k in group if k in t]
+        if len(given) > 1:
+            raise ValueError(
+                f"slip.{given[0]} and slip.{given[1]} are alternatives; valid: give at most one of "
+                f"{' | '.join(group)}" + (" (phi = phi_gamma + phi_psi)" if group[0] == "phi" else "")
+            )
+    values = {k: _slip_value(k, t[k]) for k in SLIP_KEYS[definition] if k in t}
+    return _resolve(definition, values, Rr, eps_gamma)
+
+
+def _angle(values: Mapping[str, float], name: str) -> float:
+    if name + "_deg" in values:
+        return math.radians(values[name + "_deg"])
+    return values.get(name, 0.0)
+
+
+def _resolve(definition: str, values: dict[str, float], Rr: float, eps_gamma: float) -> SlipSpec:
+    g = values.get
+    try:
+        if definition == "theoretical":
+            sx, sy = g("sigma_x", 0.0), g("sigma_y", 0.0)
+            pg, pp = (0.0, g("phi")) if "phi" in values else (g("phi_gamma", 0.0), g("phi_psi", 0.0))
+        elif definition == "practical":
+            if "kappa_y" in values:
+                ky = values["kappa_y"]
+            else:
+                ky = math.tan(_angle(values, "alpha"))
+            sx, sy = slips.practical_to_theoretical(g("kappa_x", 0.0), ky)
+            pg, pp = (0.0, g("phi")) if "phi" in values else (g("phi_gamma", 0.0), g("phi_psi", 0.0))
+        else:
+            sx, sy, pg, pp = slips.geometrical_to_theoretical(
+                g("kappa_x", 0.0),
+                _angle(values, "alpha"),
+                _angle(values, "gamma"),
+                g("phi_psi", 0.0),
+                Rr,
+                eps_gamma,
+            )
+    except ValueError as e:
+        raise ValueError(f"slip ({definition}): {e}") from None
+    out = tuple(float(x) for x in (sx, sy, pg, pp))
+    for name, x in zip(("sigma_x", "sigma_y", "phi_gamma", "phi_psi"), out, strict=True):
+        if not math.isfinite(x):
+            raise ValueError(
+                f"slip ({definition}): the theoretical slip {name} = {x!r} is not finite; "
+                "valid: slips that convert to finite theoretical slips"
+            )
+    return SlipSpec(definition, values, *out)
+
+
+@dataclass(frozen=True)
+class SlipSpec:
+    """The slips as the user gave them plus the resolved theoretical slips (1.6), (1.7).
+
+    ``values`` holds the user's keys (floats, angles as given: rad, or deg for ``*_deg``);
+    ``sigma_x``, ``sigma_y`` (dimensionless) and ``phi_gamma``, ``phi_psi`` (1/m) are the
+    theoretical slips they convert to. Build one with :meth:`from_values` or :meth:`theoretical`;
+    a :class:`Scenario` re-resolves its slip against its own tyre (Rr, eps_gamma).
+    """
+
+    definition: str
+    values: dict
+    sigma_x: float
+    sigma_y: float
+    phi_gamma: float
+    phi_psi: float
+
+    def __post_init__(self) -> None:
+        _choice("slip.definition", self.definition, DEFINITIONS)
+        object.__setattr__(self, "values", dict(self.values))
+
+    @property
+    def phi(self) -> float:
+        """Total spin ϕ = ϕγ + ϕψ, 1/m (1.7)."""
+        return self.phi_gamma + self.phi_psi
+
+    @property
+    def theoretical_values(self) -> dict[str, float]:
+        return {
+            "sigma_x": self.sigma_x,
+            "sigma_y": self.sigma_y,
+            "phi_gamma": self.phi_gamma,
+            "phi_psi": self.phi_psi,
+        }
+
+    @classmethod
+    def from_values(
+        cls,
+        values: Mapping[str, Any],
+        definition: str | None = None,
+        *,
+        Rr: float = 0.3,
+        eps_gamma: float = 0.0,
+    ) -> SlipSpec:
+        """Validate and resolve slip ``values`` (a [slip] table without ``definition``)."""
+        t = dict(values)
+        if definition is not None:
+            t["definition"] = definition
+        return _slip_from_table(t, Rr, eps_gamma)
+
+    @classmethod
+    def theoretical(
+        cls,
+        sigma_x: float = 0.0,
+        sigma_y: float = 0.0,
+        phi: float | None = None,
+        *,
+        phi_gamma: float | None = None,
+        phi_psi: float | None = None,
+    ) -> SlipSpec:
+        """Theoretical slips: ``phi`` alone, or ``phi_gamma`` and/or ``phi_psi`` (1/m)."""
+        v: dict[str, Any] = {"sigma_x": sigma_x, "sigma_y": sigma_y}
+        if phi is not None:
+            v["phi"] = phi
+        if phi_gamma is not None:
+            v["phi_gamma"] = phi_gamma
+        if phi_psi is not None:
+            v["phi_psi"] = phi_psi
+        if phi is None and phi_gamma is None and phi_psi is None:
+            v["phi"] = 0.0
+        return cls.from_values(v, "theoretical")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The [slip] table: ``definition`` and the user's keys."""
+        return {"definition": self.definition, **self.values}
+
+
+# ---------------------------------------------------------------------------------------------
+# [solve]
+@dataclass(frozen=True)
+class SolveOptions:
+    """Solver options: ``theory`` ("classic"), ``method`` ("auto" | "closed_form" |
+    "numerical") and ``grid`` = (n_xi, n_eta) of :func:`patchviz.core.grid.make_grid`."""
+
+    theory: str = "classic"
+    method: str = "auto"
+    grid: tuple[int, int] = DEFAULT_GRID
+
+    def __post_init__(self) -> None:
+        if self.theory not in THEORIES:
+            raise ValueError(
+                f"solve.theory = {self.theory!r} is not available; valid values: "
+                f"{', '.join(repr(t) for t in THEORIES)}"
+            )
+        _choice("solve.method", self.method, METHODS)
+        g = self.grid
+        valid = (
+            "valid: [n_xi, n_eta], integers n_xi >= 2, n_eta >= 1, "
+            f"at most {MAX_GRID_POINTS} nodes (n_xi + 1) * n_eta"
+        )
+        if isinstance(g, (str, bytes, Mapping)) or not isinstance(g, Iterable):
+            raise ValueError(f"solve.grid = {g!r} is not a list; {valid}")
+        g = list(g)
+        if len(g) != 2:
+            raise ValueError(f"solve.grid = {g!r} does not have two entries; {valid}")
+        try:
+            n = validate_grid(g[0], g[1])
+        except ValueError as e:
+            raise ValueError(f"solve.{e}") from None
+        object.__setattr__(self, "grid", n)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"theory": self.theory, "method": self.method, "grid": list(self.grid)}
+
+
+def _solve_from_table(table: Any) -> SolveOptions:
+    t = _table("solve", table)
+    _unknown("solve", t, ("theory", "method", "grid"))
+    return SolveOptions(
+        theory=t.get("theory", "classic"), method=t.get("method", "auto"), grid=t.get("grid", DEFAULT_GRID)
+    )
+
+
+def _meta_from_table(table: Any) -> dict[str, str]:
+    t = _table("meta", table)
+    _unknown("meta", t, META_KEYS)
+    return {k: _text(f"meta.{k}", t[k]) for k in META_KEYS if k in t}
+
+
+def _check_version(v: Any) -> int:
+    if isinstance(v, bool) or not isinstance(v, numbers.Integral) or int(v) != SCHEMA_VERSION:
+        raise ValueError(f"schema_version = {v!r} is not supported; supported version: {SCHEMA_VERSION}")
+    return int(v)
+
+
+# ---------------------------------------------------------------------------------------------
+# the scenario
+@dataclass(frozen=True)
+class Scenario:
+    """One operating point: ``meta`` (strings), ``tyre``, ``slip``, ``solve``.
+
+    ``tyre_spec`` is the [tyre] table as given (how the tread stiffness was specified: k,
+    kx/ky or C_sigma); it is derived from ``tyre`` when omitted or when it no longer matches.
+    The slip is re-resolved against ``tyre`` on construction.
+    """
+
+    meta: dict
+    tyre: TyreParams
+    slip: SlipSpec
+    solve: SolveOptions = field(default_factory=SolveOptions)
+    schema_version: int = SCHEMA_VERSION
+    tyre_spec: dict | None = None
+
+    def __post_init__(self) -> None:
+        _check_version(self.schema_version)
+        object.__setattr__(self, "meta", _meta_from_table(self.meta))
+        if not isinstance(self.tyre, TyreParams):
+            raise ValueError(f"tyre = {self.tyre!r} is not a TyreParams")
+        if not isinstance(self.slip, SlipSpec):
+            raise ValueError(f"slip = {self.slip!r} is not a SlipSpec")
+        if not isinstance(self.solve, SolveOptions):
+            raise ValueError(f"solve = {self.solve!r} is not a SolveOptions")
+        spec = None
+        if self.tyre_spec is not None:
+            params, spec = _tyre_from_table(self.tyre_spec)
+            if params != self.tyre:
+                spec = None
+        object.__setattr__(self, "tyre_spec", spec if spec is not None else _tyre_table_of(self.tyre))
+        slip = _slip_from_table(self.slip.to_dict(), self.tyre.Rr, self.tyre.eps_gamma)
+        if slip != self.slip:
+            object.__setattr__(self, "slip", slip)
+
+    @property
+    def title(self) -> str:
+        return self.meta.get("title") or "untitled scenario"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The schema dict (round-trips through :func:`scenario_from_dict`)."""
+        return {
+            "schema_version": self.schema_version,
+            "meta": dict(self.meta),
+            "tyre": dict(self.tyre_spec or {}),
+            "slip": self.slip.to_dict(),
+            "solve": self.solve.to_dict(),
+        }
+
+    # -------------------------------------------------------------------- derived scenarios
+    def with_overrides(self, overrides: Iterable[str | tuple[str, str, Any]]) -> Scenario:
+        """A copy with ``"section.key=value"`` overrides applied (see :func:`parse_override`).
+
+        Setting one tread stiffness form (k, kx/ky, C_sigma) replaces the others (a missing kx or
+        ky keeps its current value); setting one of alternative slip keys (phi vs phi_gamma and
+        phi_psi, kappa_y vs alpha vs alpha_deg, gamma vs gamma_deg) replaces the others; setting
+        ``slip.definition`` drops the slip keys the new definition does not have. The result is
+        validated again.
+        """
+        if isinstance(overrides, str):
+            overrides = [overrides]
+        parsed = [parse_override(o) if isinstance(o, str) else tuple(o) for o in overrides]
+        d = self.to_dict()
+        for section, key, value in parsed:
+            if section not in SECTIONS:
+                raise ValueError(
+                    f"override {section}.{key}: unknown section {section!r}; valid sections: "
+                    f"{', '.join(SECTIONS)}"
+                )
+            _apply(d, self, section, key, value)
+        return scenario_from_dict(d)
+
+    def with_tyre(self, **changes: Any) -> Scenario:
+        """A copy with [tyre] keys changed (same rules as :meth:`with_overrides`)."""
+        return self.with_overrides([("tyre", k, v) for k, v in changes.items()])
+
+    def with_solve(self, **changes: Any) -> Scenario:
+        """A copy with [solve] keys changed."""
+        return self.with_overrides([("solve", k, v) for k, v in changes.items()])
+
+    def with_meta(self, **changes: Any) -> Scenario:
+        return self.with_overrides([("meta", k, v) for k, v in changes.items()])
+
+    def with_slip(self, definition: str | None = None, **values: Any) -> Scenario:
+        """A copy with a new slip specification (the whole [slip] table; missing values are 0)."""
+        d = self.to_dict()
+        d["slip"] = dict(values) if definition is None else {"definition": definition, **values}
+        return scenario_from_dict(d)
+
+    def replace_slip(self, **theoretical: float) -> Scenario:
+        """A copy with theoretical slips: the given keys (sigma_x, sigma_y, phi or phi_gamma,
+        phi_psi) replace the current resolved values, the others are kept."""
+        bad = [k for k in theoretical if k not in SLIP_KEYS["theoretical"]]
+        if bad:
+            raise ValueError(
+                f"slip.{bad[0]} is not a theoretical slip; valid keys: {', '.join(SLIP_KEYS['theoretical'])}"
+            )
+        s = self.slip
+        v: dict[str, Any] = {"sigma_x": s.sigma_x, "sigma_y": s.sigma_y}
+        if "phi" in theoretical:
+            if "phi_gamma" in theoretical or "phi_psi" in theoretical:
+                raise ValueError(
+                    "slip.phi and slip.phi_gamma/phi_psi are alternatives; valid: give at most one form"
+                )
+        elif "phi_gamma" in theoretical or "phi_psi" in theoretical or s.phi_gamma != 0.0:
+            v.update(phi_gamma=s.phi_gamma, phi_psi=s.phi_psi)
+        else:
+            v["phi"] = s.phi
+        v.update(theoretical)
+        return self.with_slip("theoretical", **v)
+
+
+def _apply(d: dict[str, Any], scn: Scenario, section: str, key: str, value: Any) -> None:
+    table = d.setdefault(section, {})
+    if section == "tyre" and key in STIFFNESS_KEYS:
+        if key in ("kx", "ky"):
+            had_pair = "kx" in table or "ky" in table
+            for k in ("k", "C_sigma"):
+                table.pop(k, None)
+            if not had_pair:
+                table["kx"], table["ky"] = scn.tyre.kx, scn.tyre.ky
+        else:
+            for k in STIFFNESS_KEYS:
+                table.pop(k, None)
+    elif section == "slip":
+        if key == "definition":
+            if isinstance(value, str) and value in SLIP_KEYS and value != table.get("definition"):
+                for k in list(table):
+                    if k != "definition" and k not in SLIP_KEYS[value]:
+                        del table[k]
+        else:
+            for group in _SLIP_GROUPS:
+                if key in group:
+                    for k in group:
+                        if k != key:
+                            table.pop(k, None)
+    table[key] = value
+
+
+# ---------------------------------------------------------------------------------------------
+# building, loading, saving
+def scenario_from_dict(d: Mapping[str, Any]) -> Scenario:
+    """Validate a schema dict (as read from TOML or JSON) and build the :class:`Scenario`."""
+    if not isinstance(d, Mapping):
+        raise ValueError(f"a scenario must be a table (TOML) or an object (JSON), got {type(d).__name__}")
+    for k in d:
+        if k not in ("schema_version", *SECTIONS):
+            raise ValueError(
+                f"{k} is not a known section or key; valid: schema_version, "
+                + ", ".join(f"[{s}]" for s in SECTIONS)
+            )
+    if "schema_version" not in d:
+        raise ValueError(
+            f"schema_version is missing; supported version: {SCHEMA_VERSION} (schema_version = 1)"
+        )
+    version = _check_version(d["schema_version"])
+    meta = _meta_from_table(d.get("meta", {}))
+    if "tyre" not in d:
+        raise ValueError(
+            "tyre is missing; valid: a [tyre] table with shape, a, b, Fz, mu and a tread stiffness"
+        )
+    params, spec = _tyre_from_table(d["tyre"])
+    slip = _slip_from_table(d.get("slip", {}), params.Rr, params.eps_gamma)
+    solve = _solve_from_table(d.get("solve", {}))
+    return Scenario(meta=meta, tyre=params, slip=slip, solve=solve, schema_version=version, tyre_spec=spec)
+
+
+def _one_line(msg: str) -> str:
+    return " ".join(str(msg).split())
+
+
+def _format_of(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in (".toml", ".json"):
+        raise ValueError(
+            f"{path}: unsupported scenario file type {suffix or '(no suffix)'!r}; valid: .toml, .json"
+        )
+    return suffix[1:]
+
+
+def read_scenario_dict(path: str | os.PathLike) -> dict[str, Any]:
+    """The raw schema dict of a TOML or JSON file (not yet validated)."""
+    p = Path(path)
+    fmt = _format_of(p)
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ValueError(
+                f"{p}: file too large ({size} bytes); valid: at most 1 MB ({MAX_FILE_BYTES} bytes)"
+            )
+        with open(p, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise ValueError(f"{p}: cannot read scenario file: {e.strerror or e}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ValueError(f"{p}: file too large (> {MAX_FILE_BYTES} bytes); valid: at most 1 MB")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{p}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    if fmt == "toml":
+        try:
+            return tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"{p}: malformed TOML: {_one_line(e)}") from None
+    try:
+        obj = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as e:
+        raise ValueError(f"{p}: malformed JSON: {_one_line(e) or 'nesting too deep'}") from None
+    if not isinstance(obj, dict):
+        raise ValueError(
+            f"{p}: malformed scenario: the top level must be a JSON object, got {type(obj).__name__}"
+        )
+    return obj
+
+
+def load_scenario(source: str | os.PathLike | Mapping | Scenario) -> Scenario:
+    """A scenario from a ``.toml`` / ``.json`` file, a schema dict, or the word ``"default"``
+    (the embedded :func:`default_scenario`). Every problem is a one-line ValueError."""
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, Mapping):
+        return scenario_from_dict(source)
+    if not isinstance(source, (str, os.PathLike)):
+        raise TypeError(
+            f"a scenario source must be a path, a mapping or a Scenario, got {type(source).__name__}"
+        )
+    if isinstance(source, str) and source == "default":
+        return default_scenario()
+    d = read_scenario_dict(source)
+    try:
+        return scenario_from_dict(d)
+    except ValueError as e:
+        raise ValueError(f"{Path(source)}: {e}") from None
+
+
+def default_scenario() -> Scenario:
+    """The embedded default: Table 6.1 tyre, pure lateral slip σy = 0.1 (``patchviz/data/default.toml``)."""
+    text = resources.files("patchviz").joinpath("data").joinpath("default.toml").read_text(encoding="utf-8")
+    return scenario_from_dict(tomllib.loads(text))
+
+
+# ---------------------------------------------------------------------------------------------
+# writing
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_str(s: str) -> str:
+    out = []
+    for ch in s:
+        if ch in _ESCAPES:
+            out.append(_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_key(k: str) -> str:
+    return k if _BARE_KEY.fullmatch(k) else _toml_str(k)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        x = float(v)
+        if math.isnan(x):
+            return "nan"
+        if math.isinf(x):
+            return "inf" if x > 0 else "-inf"
+        return repr(x)
+    if isinstance(v, str):
+        return _toml_str(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} ({type(v).__name__}) as a TOML value")
+
+
+def dumps_toml(d: Mapping[str, Any], header: str = "") -> str:
+    """TOML text of a flat dict: top-level scalars, then one ``[table]`` per nested dict."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    scalars = [(k, v) for k, v in d.items() if not isinstance(v, Mapping)]
+    tables = [(k, v) for k, v in d.items() if isinstance(v, Mapping)]
+    lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in scalars]
+    for name, table in tables:
+        lines += ["", f"[{_toml_key(name)}]"]
+        for k, v in table.items():
+            if isinstance(v, Mapping):
+                raise TypeError(f"nested table {name}.{k} is not supported by this flat TOML writer")
+            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def _json_ready(v: Any) -> Any:
+    if isinstance(v, Mapping):
+        return {k: _json_ready(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_ready(x) for x in v]
+    if isinstance(v, float) and math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return v
+
+
+def dumps_scenario(scenario: Scenario, fmt: str = "toml") -> str:
+    """The scenario as TOML (``fmt="toml"``) or JSON (``"json"``, inf written as the string "inf")."""
+    d = scenario.to_dict()
+    if fmt == "toml":
+        return dumps_toml(d, header=f"patchviz scenario (schema version {scenario.schema_version})")
+    if fmt == "json":
+        return json.dumps(_json_ready(d), indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+    raise ValueError(f"format = {fmt!r} is not valid; valid values: 'toml', 'json'")
+
+
+def save_scenario(scenario: Scenario, path: str | os.PathLike) -> Path:
+    """Write ``scenario`` to ``path``: TOML for ``.toml``, JSON for ``.json``. Returns the path."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"save_scenario needs a Scenario, got {type(scenario).__name__}")
+    p = Path(path)
+    text = dumps_scenario(scenario, _format_of(p))
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+# ---------------------------------------------------------------------------------------------
+# command-line overrides
+_OVERRIDE = re.compile(r"\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*=(.*)", re.S)
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``"section.key=value"`` → (section, key, value); the value is read as a TOML value
+    (number, inf, bool, string in quotes, list) when it parses as one, else kept as a string."""
+    m = _OVERRIDE.fullmatch(text) if isinstance(text, str) else None
+    if m is None:
+        raise ValueError(f"override {text!r} is not of the form section.key=value (e.g. tyre.mu=0.8)")
+    section, key, raw = m.group(1), m.group(2), m.group(3).strip()
+    if section not in SECTIONS:
+        raise ValueError(
+            f"override {text!r}: unknown section {section!r}; valid sections: {', '.join(SECTIONS)}"
+        )
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except (tomllib.TOMLDecodeError, KeyError):
+        value = raw
+    return section, key, value
+
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "MAX_FILE_BYTES",
+    "Scenario",
+    "SlipSpec",
+    "SolveOptions",
+    "load_scenario",
+    "scenario_from_dict",
+    "save_scenario",
+    "default_scenario",
+    "dumps_scenario",
+    "dumps_toml",
+    "read_scenario_dict",
+    "parse_override",
+]
