@@ -9,7 +9,7 @@ an error when none applies), "numerical" (the march of :mod:`patchviz.core.stead
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -232,3 +232,51 @@ def _check_finite(res: SteadyResult) -> None:
             raise ValueError(
                 f"the solution has non-finite {name}; check the inputs (slips and tyre parameters)"
             )
+
+
+def brush_model(
+    scenario: Scenario | str | os.PathLike | Mapping,
+    *,
+    method: str | None = None,
+) -> Callable[[Any, Any, Any, Any], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The scenario's steady-state brush model as ``model(σx, σy, ϕγ, ϕψ) -> (Fx, Fy, Mz)``.
+
+    Vectorised over arrays (one batched solve per call); the classic theory depends on the total
+    spin ϕ = ϕγ + ϕψ only. This is the model signature of the stiffness functions of
+    :mod:`patchviz.core.slips` ((1.26), (1.31), (1.34)).
+    """
+    scn = _coerce(scenario)
+    _check_theory(scn)
+    m = method or scn.solve.method
+
+    def model(sx: Any, sy: Any, pg: Any, pp: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r = _route(scn, sx, sy, np.asarray(pg, dtype=float) + np.asarray(pp, dtype=float), m, fields=False)
+        return np.asarray(r.Fx), np.asarray(r.Fy), np.asarray(r.Mz)
+
+    return model
+
+
+def stiffness(
+    scenario: Scenario | str | os.PathLike | Mapping,
+    *,
+    definition: str = "theoretical",
+    method: str | None = None,
+) -> slips.TheoreticalStiffness | slips.PracticalStiffness | slips.GeometricalStiffness:
+    """Generalised slip stiffnesses at the scenario's operating point (1.26), (1.31) or (1.34),
+    by central differences of :func:`brush_model` in one batched call."""
+    scn = _coerce(scenario)
+    model = brush_model(scn, method=method)
+    s, t = scn.slip, scn.tyre
+    if definition == "theoretical":
+        return slips.theoretical_stiffness(model, s.sigma_x, s.sigma_y, s.phi_gamma, s.phi_psi)
+    if definition == "practical":
+        kx, ky = slips.theoretical_to_practical(s.sigma_x, s.sigma_y)
+        return slips.practical_stiffness(model, kx, ky, s.phi_gamma, s.phi_psi)
+    if definition == "geometrical":
+        kx, al, ga, pp = slips.theoretical_to_geometrical(
+            s.sigma_x, s.sigma_y, s.phi_gamma, s.phi_psi, t.Rr, t.eps_gamma
+        )
+        return slips.geometrical_stiffness(model, kx, al, ga, pp, t.Rr, t.eps_gamma)
+    raise ValueError(
+        f"definition = {definition!r} is not valid; valid values: theoretical, practical, geometrical"
+    )

@@ -610,6 +610,9 @@ def test_result_metadata():
     assert all(isinstance(e, str) for e in r.equations)
     assert r.Fx.shape == () and r.adhesion_fraction.shape == () and r.phi.shape == ()
     assert r.fields.qx.shape == G_ELL.shape and r.fields.eta.shape == G_ELL.shape
+    # the fields carry the exact parabola (3.9) at the nodes
+    xi, xiT = G_ELL.xi, G_ELL.xiT[:, None]
+    assert np.allclose(r.fields.qz, ELL.qz_star / A**2 * xi * (xiT - xi), rtol=1e-13, atol=1e-9)
     assert r.grid is G_ELL
     assert "3.31a" in closed.translational(RECT, 0.1, 0.0).equations
     assert "3.51b" in closed.lateral_spin(THIN, 0.1, 1.0).equations

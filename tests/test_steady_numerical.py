@@ -248,10 +248,11 @@ def test_kernel_matches_python_reference():
     outs = []
     for fn in (steady._march, steady._march.py_func):
         out = np.zeros((2, 4))
+        rows = np.zeros((2, g.n_eta))
         f = [np.empty((2,) + g.shape) for _ in range(4)]
         fn(sx, sy, ph, RECT.kx, RECT.ky, RECT.mu, steady.adhesion_tolerance(RECT), g.xL, g.eta, g.h,
-           g.width, np.ascontiguousarray(g.qz_march), True, *f, out)  # fmt: skip
-        outs.append((out, f))
+           g.width, np.ascontiguousarray(g.qz_march), True, *f, out, rows)  # fmt: skip
+        outs.append((out, f + [rows]))
     np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-13)
     for a, b in zip(outs[0][1], outs[1][1]):
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-18)

@@ -18,7 +18,8 @@ pressure (3.22) and no lever y in Mz. Units: SI throughout (N, N·m, m, Pa, 1/m)
 
 Forces are vectorised over the slips by numpy broadcasting (0-d arrays for scalar slips). Fields
 (on the nodes of a :class:`~patchviz.core.grid.PatchGrid`) and edges are filled only when the
-slips are scalars and a grid is passed.
+slips are scalars and a grid is passed; they sample the exact solution, with ``Fields.qz`` the
+exact pressure (3.9) at the nodes (the grid's own ``qz`` is load-normalised for the solver).
 """
 
 from __future__ import annotations
@@ -81,31 +82,40 @@ def _slips(*values: Any) -> tuple[np.ndarray, ...]:
 
 
 def _check_grid(params: TyreParams, grid: PatchGrid | None) -> PatchGrid | None:
-    """The grid must have been built for ``params`` (same patch and pressure)."""
+    """The grid must cover ``params``' patch (shape, a, b; a single row for the thin tyre)."""
     if grid is None:
         return None
     if not isinstance(grid, PatchGrid):
         raise ValueError(f"grid = {grid!r} is not a PatchGrid (build it with make_grid(params, n_xi, n_eta))")
     if params.thin and grid.n_eta != 1:
         raise ValueError(f"the thin-tyre model needs a single-row grid; got n_eta = {grid.n_eta}")
-    xiT = pressure.trailing_xi(params, grid.eta)
-    q = pressure.qz_line(params, grid.xi) if params.thin else pressure.qz(params, grid.xi, grid.eta[:, None])
     if not (
-        np.allclose(grid.xiT, xiT, rtol=1e-12, atol=1e-15)
-        and np.allclose(grid.qz, q, rtol=1e-10, atol=1e-12 * params.qz_star)
+        np.allclose(grid.xL, pressure.leading_edge(params, grid.eta), rtol=1e-12, atol=1e-15)
+        and np.allclose(grid.xiT, pressure.trailing_xi(params, grid.eta), rtol=1e-12, atol=1e-15)
+        and np.all(np.abs(grid.eta) <= params.b)
         and math.isclose(float(grid.width.sum()), 2.0 * params.b, rel_tol=1e-12)
     ):
-        raise ValueError(
-            "grid does not match params (patch shape, a, b or Fz): build it with make_grid(params)"
-        )
+        raise ValueError("grid does not match params (patch shape, a or b): build it with make_grid(params)")
     return grid
+
+
+def _node_pressure(params: TyreParams, grid: PatchGrid) -> np.ndarray:
+    """Exact pressure (3.9) / (3.22) at the grid nodes, Pa.
+
+    The closed-form fields use the exact parabola, not the grid's load-normalised node pressure
+    (``grid.qz``, scaled by 1 + O(h²) for the numerical solver), so that they satisfy the friction
+    law (2.2) and the continuity at the sliding edges exactly.
+    """
+    if params.thin:
+        return pressure.qz_line(params, grid.xi)
+    return pressure.qz(params, grid.xi, grid.eta[:, None])
 
 
 def _wants_fields(grid: PatchGrid | None, *slips: np.ndarray) -> bool:
     return grid is not None and all(np.ndim(s) == 0 for s in slips)
 
 
-def _fields(grid: PatchGrid, params: TyreParams, ux, uy, vs, adhesion) -> Fields:
+def _fields(grid: PatchGrid, params: TyreParams, qz: np.ndarray, ux, uy, vs, adhesion) -> Fields:
     ux = np.broadcast_to(np.asarray(ux, dtype=float), grid.shape).copy()
     uy = np.broadcast_to(np.asarray(uy, dtype=float), grid.shape).copy()
     return Fields(
@@ -113,7 +123,7 @@ def _fields(grid: PatchGrid, params: TyreParams, ux, uy, vs, adhesion) -> Fields
         eta=grid.y,
         x=grid.x,
         y=grid.y,
-        qz=grid.qz,
+        qz=qz,
         ux=ux,
         uy=uy,
         qx=params.kx * ux,  # (2.5), (2.6) with a diagonal K_t
@@ -142,7 +152,10 @@ def _result(
     grid: PatchGrid | None,
     fields: Fields | None = None,
     edges: tuple[Edge, ...] = (),
+    centre_adhesion: Any = None,
 ) -> SteadyResult:
+    """Assemble the result; ``centre_adhesion`` is the adhesion length on η = 0 in m (default:
+    adhesion fraction × 2a, exact for the rectangle and the thin tyre whose rows are alike)."""
     shape = np.shape(sx)
 
     def arr(v: Any) -> np.ndarray:
@@ -163,6 +176,9 @@ def _result(
         grid=grid,
         fields=fields,
         edges=tuple(edges),
+        centre_adhesion_length=arr(
+            2.0 * params.a * np.asarray(adh) if centre_adhesion is None else centre_adhesion
+        ),
     )
 
 
@@ -212,10 +228,10 @@ def vanishing_sliding(
     fields = None
     edges: tuple[Edge, ...] = ()
     if _wants_fields(grid, sx, sy, ph):
-        xi, eta, xL = grid.xi, grid.y, grid.xL[:, None]
+        xi, eta, xL, qz = grid.xi, grid.y, grid.xL[:, None], _node_pressure(params, grid)
         ux = float(sx) * xi - float(ph) * eta * xi  # (3.13), x-component
         uy = float(sy) * xi + float(ph) * (xL - 0.5 * xi) * xi  # (3.13), y-component
-        fields = _fields(grid, params, ux, uy, 0.0, True)
+        fields = _fields(grid, params, qz, ux, uy, 0.0, True)
         edges = outline_edges(params)
     return _result(params, sx, sy, ph, Fx, Fy, Mz, 1.0, "vanishing_sliding", eqs, grid, fields, edges)
 
@@ -330,7 +346,7 @@ def translational(
     if _wants_fields(grid, sx, sy):
         s, th = float(sig), float(theta)
         hx, hy = float(hat_x), float(hat_y)
-        xi, xiT, qz = grid.xi, grid.xiT[:, None], grid.qz
+        xi, xiT, qz = grid.xi, grid.xiT[:, None], _node_pressure(params, grid)
         xs = xiT - 2.0 * a * th  # kσξ = μqz: (3.28) / (3.29)
         if s > 0.0:  # P(a): ξ <= ξS(η) with kσξ <= μqz (2.2a); no adhesion on rows in full sliding
             adhesion = (xs > 0.0) & (xi <= xs) & (params.k * s * xi <= mu * qz)
@@ -339,7 +355,7 @@ def translational(
         mag = np.where(adhesion, s * xi, mu * qz / params.k)  # (3.26), (3.27)
         dqz = params.qz_star / a**2 * (xiT - 2.0 * xi)  # ∂qz/∂ξ of (3.9)
         vs = np.where(adhesion, 0.0, np.abs(s - mu / params.k * dqz))  # (3.10) in P(s)
-        fields = _fields(grid, params, mag * hx, mag * hy, vs, adhesion)
+        fields = _fields(grid, params, qz, mag * hx, mag * hy, vs, adhesion)
         edges = outline_edges(params)
         if s > 0.0:
             if rect:
@@ -352,7 +368,8 @@ def translational(
                 xl = pressure.leading_edge(params, y)
                 x = xl - np.clip(2.0 * (xl - a * th), 0.0, None)  # (3.29)
                 edges = edges + (Edge("sliding", np.column_stack([x, y])),)
-    return _result(params, sx, sy, ph, Fx, Fy, Mz, adh, "translational", eqs, grid, fields, edges)
+    lam = 2.0 * a * np.clip(1.0 - theta, 0.0, 1.0)  # λad on the centre line (3.28), (3.29)
+    return _result(params, sx, sy, ph, Fx, Fy, Mz, adh, "translational", eqs, grid, fields, edges, lam)
 
 
 # ------------------------------------------------------------------------------- 3. pure spin
@@ -405,11 +422,11 @@ def pure_spin(params: TyreParams, phi: Any, grid: PatchGrid | None = None) -> St
         a, phcr = params.a, params.phi_cr
         p = float(ph)
         sg = math.copysign(1.0, p)
-        xi, qz = grid.xi, grid.qz
+        xi, qz = grid.xi, _node_pressure(params, grid)
         edges = outline_edges(params)
         if abs(p) <= phcr:
             uy = 0.5 * p * xi * (2.0 * a - xi)  # (3.35)
-            fields = _fields(grid, params, 0.0, uy, 0.0, True)
+            fields = _fields(grid, params, qz, 0.0, uy, 0.0, True)
         else:
             xs2 = a * (1.0 + math.sqrt(2.0 / (1.0 + abs(p) / phcr)))  # (3.40)
             lead = xi < a  # P1(s), (3.37a)
@@ -420,7 +437,7 @@ def pure_spin(params: TyreParams, phi: Any, grid: PatchGrid | None = None) -> St
                 lead, slide_u, np.where(trail, -slide_u, -0.5 * p * (a - xi) ** 2 + 0.5 * phcr * a**2 * sg)
             )
             vs = np.where(lead, (abs(p) - phcr) * (a - xi), np.where(trail, (abs(p) + phcr) * (xi - a), 0.0))
-            fields = _fields(grid, params, 0.0, uy, vs, adhesion)  # (3.41), (3.42)
+            fields = _fields(grid, params, qz, 0.0, uy, vs, adhesion)  # (3.41), (3.42)
             edges = edges + (
                 _cross_edge(params, "sliding", a),  # S1: ξ = 0
                 _cross_edge(params, "adhesion", 0.0),  # A: ξ = a
@@ -446,8 +463,9 @@ def lateral_spin(params: TyreParams, sigma_y: Any, phi: Any, grid: PatchGrid | N
         Mz = −C_Mσy σy (1 − |σy|/σ̃cr)³                    (3.51b, as printed),
     and Fy = μFz sgn σy, Mz = 0 for |σy| >= σ̃cr (3.52); this was checked symbolically for both signs
     of σyϕ. So the printed (3.51b) does not miss a spin term in this model: the spin's own
-    contribution to Mz vanishes identically; only on a patch of finite width would the lever y add a
-    term (C_Mϕϕ = b²Cσϕ/3 in the linear law), and the line model drops it by construction. Fy and Mz are continuous at σ̃cr (Fy = μFz there since
+    contribution to Mz vanishes identically; only on a patch of finite width would the lever y add
+    a term (C_Mϕϕ = b²Cσϕ/3 in the linear law), and the line model drops it by construction.
+    Fy and Mz are continuous at σ̃cr (Fy = μFz there since
     Cσσ̃cr/3 + Cϕϕ sgn σy = Cϕϕcr = μFz), and at σy = 0 they equal pure spin (Cϕϕ, 0).
     Adhesion fraction 1 − |σy|/σ̃cr.
 
@@ -497,7 +515,7 @@ def lateral_spin(params: TyreParams, sigma_y: Any, phi: Any, grid: PatchGrid | N
     edges: tuple[Edge, ...] = ()
     if _wants_fields(grid, sy, ph):
         s, p, g = float(sy), float(ph), float(sg)
-        xi, qz = grid.xi, grid.qz
+        xi, qz = grid.xi, _node_pressure(params, grid)
         xs = 2.0 * a * (1.0 - float(tp)) if bool(partial) else 0.0  # (3.48)
         ua = s * xi + 0.5 * p * xi * (2.0 * a - xi)  # (3.47)
         if bool(partial):  # P(a) = [0, ξS] where |k u| <= μqz (2.2a)
@@ -506,7 +524,7 @@ def lateral_spin(params: TyreParams, sigma_y: Any, phi: Any, grid: PatchGrid | N
             adhesion = np.zeros(grid.shape, dtype=bool)
         uy = np.where(adhesion, ua, mu * qz / params.k * g)  # (3.47), (3.49)
         vs = np.where(adhesion, 0.0, np.abs(-s - p * (a - xi) + phcr * (a - xi) * g))  # (3.10)
-        fields = _fields(grid, params, 0.0, uy, vs, adhesion)
+        fields = _fields(grid, params, qz, 0.0, uy, vs, adhesion)
         edges = outline_edges(params) + (_cross_edge(params, "sliding", a - xs),)
     return _result(params, sx, sy, ph, 0.0, Fy, Mz, adh, "lateral_spin", eqs, grid, fields, edges)
 

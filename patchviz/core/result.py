@@ -87,6 +87,7 @@ class SteadyResult:
     grid: PatchGrid | None = None
     fields: Fields | None = None
     edges: tuple[Edge, ...] = field(default_factory=tuple)
+    centre_adhesion_length: np.ndarray | None = None
 
     @property
     def Ft(self) -> np.ndarray:
@@ -108,19 +109,11 @@ class SteadyResult:
         return t
 
     def adhesion_length(self) -> np.ndarray:
-        """Adhesion length on the row nearest the centre line, m (λad of (3.28))."""
-        if self.fields is None or self.grid is None:
+        """Adhesion length on the centre line (η = 0, or the row nearest it), m: the total length
+        of the adhesion zones there (λad of (3.28) in pure translational slip)."""
+        if self.centre_adhesion_length is None:
             return np.full(np.shape(self.Fx), np.nan)
-        j = int(np.argmin(np.abs(self.grid.eta)))
-        return np.asarray(self.adhesion_fraction_rows()[..., j] * self.grid.xiT[j])
-
-    def adhesion_fraction_rows(self) -> np.ndarray:
-        if self.fields is None or self.grid is None:
-            raise ValueError("row adhesion fractions need the fields (solve a single point)")
-        adh = np.asarray(self.fields.adhesion, dtype=float)
-        w = np.full(adh.shape[-1], 1.0)
-        w[0] = w[-1] = 0.5
-        return (adh * w).sum(-1) / (adh.shape[-1] - 1)
+        return np.asarray(self.centre_adhesion_length, dtype=float)
 
     def to_dict(self, fields: bool = False) -> dict[str, Any]:
         """Plain-Python dict: the keys of ``patchviz solve --json`` (SI units)."""
@@ -148,7 +141,7 @@ class SteadyResult:
             "model": self.model,
             "equations": list(self.equations),
         }
-        if self.fields is not None and np.ndim(self.Fx) == 0:
+        if self.centre_adhesion_length is not None:
             d["adhesion_length"] = conv(self.adhesion_length())
         if self.edges:
             d["edges"] = [e.to_dict() for e in self.edges]

@@ -47,9 +47,10 @@ EQUATIONS = ("2.2a", "2.2b", "2.3", "2.5", "2.24a", "2.24b", "3.10", "3.11", "3.
 
 @njit(cache=True, fastmath=False, nogil=True)
 def _march(
-    sx, sy, ph, kx, ky, mu, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out
+    sx, sy, ph, kx, ky, mu, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out, row_o
 ):  # pragma: no cover
-    """Kernel: sx, sy, ph (B,); xL, eta, h, width (R,); qz (R, N+1); out (B, 4) = Fx, Fy, Mz, A_adh.
+    """Kernel: sx, sy, ph (B,); xL, eta, h, width (R,); qz (R, N+1); out (B, 4) = Fx, Fy, Mz, A_adh;
+    row_o (B, R) = adhesion length of each row (m).
 
     When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o (B, R, N+1) (ex = trial excess
     |K u_trial| − μqz − tol, <= 0 in adhesion; ``tol`` absorbs round-off where qz = 0).
@@ -166,6 +167,7 @@ def _march(
                     vs_o[b, j, i] = vs
                     ex_o[b, j, i] = e
             aw = hj * wj
+            row_o[b, j] = radh * hj
             fx += rfx * aw
             fy += rfy * aw
             mz += rmz * aw
@@ -208,6 +210,7 @@ def march(
     shape, (sx, sy, ph) = _as_batch(sigma_x, sigma_y, phi)
     nb = sx.size
     out = np.zeros((nb, 4))
+    rows = np.zeros((nb, grid.n_eta))
     if store:
         fshape = (nb,) + grid.shape
         ux, uy, vs, ex = (np.empty(fshape) for _ in range(4))
@@ -216,7 +219,8 @@ def march(
     _march(
         sx, sy, ph, float(params.kx), float(params.ky), float(params.mu), adhesion_tolerance(params),
         np.ascontiguousarray(grid.xL), np.ascontiguousarray(grid.eta), np.ascontiguousarray(grid.h),
-        np.ascontiguousarray(grid.width), np.ascontiguousarray(grid.qz_march), store, ux, uy, vs, ex, out,
+        np.ascontiguousarray(grid.width), np.ascontiguousarray(grid.qz_march), store,
+        ux, uy, vs, ex, out, rows,
     )  # fmt: skip
     res = {
         "shape": np.array(shape, dtype=int),
@@ -224,6 +228,7 @@ def march(
         "Fy": out[:, 1].reshape(shape),
         "Mz": out[:, 2].reshape(shape),
         "adhesion_area": out[:, 3].reshape(shape),
+        "row_adhesion": rows.reshape(shape + (grid.n_eta,)),
     }
     if store:
         res.update(ux=ux.reshape(shape + grid.shape), uy=uy.reshape(shape + grid.shape),
@@ -292,4 +297,5 @@ def solve_numerical(
         adhesion_fraction=np.asarray(adh_frac, dtype=float),
         method="numerical", model="march-richardson" if richardson else "march",
         equations=EQUATIONS, grid=grid, fields=fld, edges=edges,
+        centre_adhesion_length=r["row_adhesion"][..., int(np.argmin(np.abs(grid.eta)))],
     )  # fmt: skip
