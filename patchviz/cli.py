@@ -5,17 +5,15 @@
 table with units, or one JSON object with ``--json``. Bad input exits with status 2 and one line
 on stderr.
 
-``patchviz serve`` starts the browser explorer. The explorer plugs in as a module
-``patchviz.explorer`` with ``serve(scenario, host=..., port=...) -> int``; until it exists,
-``serve`` says so and exits with status 2, and ``patchviz`` without arguments solves the default
-scenario and prints the table.
+``patchviz serve [--host 127.0.0.1] [--port 8080] [--preset SCENARIO]`` starts the browser
+explorer (:mod:`patchviz.explorer`); ``patchviz`` without arguments is ``patchviz serve`` on the
+embedded default scenario.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import json
 import math
 import sys
@@ -29,7 +27,6 @@ from .scenario import Scenario, load_scenario
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXPLORER_MODULE = "patchviz.explorer"
-NOT_AVAILABLE = "the browser explorer (patchviz serve) is not yet available; use 'patchviz solve SCENARIO'"
 _DROP_KEYS = ("edges", "fields")  # big arrays left out of the --json summary
 
 
@@ -54,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="patchviz",
         description="Brush-tyre contact-patch mechanics after L. Romano, Advanced Brush Tyre Modelling "
-        "(Springer 2022). Without a command: solve the default scenario.",
+        "(Springer 2022). Without a command: open the explorer on the default scenario.",
     )
     parser.add_argument("--version", action="version", version=f"patchviz {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -219,10 +216,9 @@ def _print(text: str, stream: TextIO | None = None) -> None:
         pass
 
 
-def _explorer() -> Any | None:
-    """The explorer module if installed (``serve(scenario, host=, port=) -> int``), else None."""
-    if importlib.util.find_spec(EXPLORER_MODULE) is None:
-        return None
+def _explorer() -> Any:
+    """The explorer module (``serve(scenario, host=, port=) -> int``), imported on demand so that
+    ``patchviz solve`` never loads viser."""
     return importlib.import_module(EXPLORER_MODULE)
 
 
@@ -247,23 +243,18 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
-    explorer = _explorer()
-    if explorer is None:
-        return _fail(NOT_AVAILABLE)
     try:
         scn = _load(args.preset)
     except ValueError as e:
         return _fail(e)
-    return int(explorer.serve(scn, host=args.host, port=args.port) or 0)
+    try:
+        return int(_explorer().serve(scn, host=args.host, port=args.port) or 0)
+    except OSError as e:  # e.g. the address is not available
+        return _fail(f"cannot serve on {args.host}:{args.port}: {e}")
 
 
 def _cmd_default() -> int:
-    if _explorer() is not None:
-        return _cmd_serve(argparse.Namespace(host="127.0.0.1", port=8080, preset="default"))
-    rc = _solve_and_print("default", (), as_json=False)
-    if rc == EXIT_OK:
-        _print(f"\nNote: {NOT_AVAILABLE}.")
-    return rc
+    return _cmd_serve(argparse.Namespace(host="127.0.0.1", port=8080, preset="default"))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -145,7 +145,7 @@ def test_solve_file_toml_and_json(tmp_path, capsys):
         (["solve"], ["SCENARIO"]),
         (["frobnicate"], ["invalid choice", "frobnicate"]),
         (["serve", "--port", "0"], ["--port", "1-65535"]),
-        (["serve"], ["not yet available"]),
+        (["serve", "--preset", "missing.toml"], ["missing.toml"]),
     ],
 )
 def test_errors_exit_2_with_one_line(capsys, argv, parts):
@@ -187,11 +187,29 @@ def test_non_finite_result_exits_2(capsys, monkeypatch):
     assert_one_error_line(rc, out, err, "Fx", "not finite")
 
 
-def test_no_arguments_solves_default_and_says_explorer_unavailable(capsys):
+def test_no_arguments_serves_the_default_scenario(capsys, monkeypatch):
+    import patchviz.explorer
+
+    calls = []
+    monkeypatch.setattr(
+        patchviz.explorer, "serve", lambda scn, host, port: calls.append((scn, host, port)) or 0
+    )
     rc, out, err = run(capsys)
     assert rc == 0, err
-    assert "Fy" in out and "Default: Table 6.1 tyre" in out
-    assert out.strip().splitlines()[-1].count("not yet available") == 1
+    ((scn, host, port),) = calls
+    assert host == "127.0.0.1" and port == 8080
+    assert scn.title.startswith("Default: Table 6.1 tyre")
+    rc, out, err = run(
+        capsys,
+        "serve",
+        "--port",
+        "8123",
+        "--host",
+        "0.0.0.0",
+        "--preset",
+        "presets/default.toml" if Path("presets/default.toml").exists() else "default",
+    )
+    assert rc == 0 and calls[-1][1:] == ("0.0.0.0", 8123)
 
 
 def test_version(capsys):

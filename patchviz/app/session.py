@@ -1,0 +1,708 @@
+"""One browser tab of the explorer: its own state, GUI, scene, plots and worker.
+
+GUI callbacks only edit the state and hand it to the client's latest-value worker; the worker
+solves (:mod:`patchviz.api`), builds the scene and plot data with the pure builders of
+:mod:`patchviz.viz`, and writes them inside ``client.atomic()``.
+"""
+
+from __future__ import annotations
+
+import copy
+import html
+import logging
+import math
+import threading
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import trimesh
+import viser
+
+from .. import api, sweeps
+from ..core import slips
+from ..core.params import area_factor
+from ..equations import equation_images
+from ..presets import PresetEntry, list_presets, load_preset, save_user_preset
+from ..scenario import Scenario, scenario_from_dict
+from ..viz.plots import make_plot_data, uplot_kwargs
+from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene
+from .worker import LatestValueWorker
+
+if TYPE_CHECKING:
+    from .server import ExplorerServer
+
+log = logging.getLogger(__name__)
+
+DEFINITION_LABELS = {
+    "theoretical": "theoretical (σ, ϕ)",
+    "practical": "practical (κx, α, ϕ)",
+    "geometrical": "geometrical (κx, α, γ, ϕψ)",
+}
+LABEL_TO_DEFINITION = {v: k for k, v in DEFINITION_LABELS.items()}
+QUANTITY_LABELS = {"qt": "|qt| total shear stress", "qx": "qx longitudinal", "qy": "qy lateral"}
+LABEL_TO_QUANTITY = {v: k for k, v in QUANTITY_LABELS.items()}
+METHOD_LABELS = {"auto": "auto", "closed_form": "closed form", "numerical": "numerical"}
+LABEL_TO_METHOD = {v: k for k, v in METHOD_LABELS.items()}
+STIFFNESS_LABELS = ("Cσ (N)", "k (N/m³)")
+COARSE_GRID = (50, 16)
+PLOT_GRID_INTERACTIVE = (30, 8)
+PLOT_GRID_REST = (60, 16)
+PLOT_INTERVAL = 0.1  # s: plots refresh at most ~10 times a second while a slider moves
+PLOT_N = 81
+EQUATION_DIR = Path(__file__).resolve().parents[1] / "static" / "equations"
+
+
+@dataclass(frozen=True)
+class Request:
+    """What the worker renders: a validated scenario and the display options."""
+
+    scenario: Scenario
+    display: DisplayOptions
+    serial: int
+
+
+def _others(current: float, refs: tuple[float, ...], n: int = 3) -> tuple[float, ...]:
+    """Reference values for the extra plot curves: ``refs`` without the current value, and one
+    more value so that the count stays ``n`` (a fixed count keeps the plot series stable)."""
+    out = [r for r in refs if abs(r - current) > 1e-9 * max(1.0, abs(r))][:n]
+    extra = max(refs) * 1.5
+    while len(out) < n:
+        out.append(extra)
+        extra *= 1.5
+    return tuple(out)
+
+
+def _fmt(v: float, unit: str = "", digits: int = 4) -> str:
+    if not math.isfinite(v):
+        return "∞" if v > 0 else "−∞"
+    s = f"{v:.{digits}g}"
+    return f"{s} {unit}".strip()
+
+
+class ClientSession:
+    """Per-client explorer state, GUI, scene nodes and plots."""
+
+    def __init__(self, app: ExplorerServer, client: viser.ClientHandle, scenario: Scenario):
+        self.app = app
+        self.client = client
+        self.initial = scenario
+        self.scenario = scenario
+        self.display = DisplayOptions()
+        self._lock = threading.RLock()
+        self._syncing = False
+        self._serial = 0
+        self._closed = False
+        self._last_plot_time = 0.0
+        self._last_static_key: Any = None
+        self._last_equations: Any = None
+        self._nodes: dict[str, tuple[Any, str, Any]] = {}
+        self._plots: dict[str, Any] = {}
+        self._presets: list[PresetEntry] = []
+        self.renders = 0
+        self.last_result: Any = None
+        self.last_rendered_serial = -1
+        self._build_gui()
+        self._set_camera()
+        self.worker = LatestValueWorker(self._render, name=f"patchviz-client-{client.client_id}")
+        self._submit(interactive=False)
+
+    # ------------------------------------------------------------------ lifecycle
+    def close(self) -> None:
+        """Stop the worker and drop references (the client's GUI and scene go with it)."""
+        self._closed = True
+        self.worker.stop()
+        self._nodes.clear()
+        self._plots.clear()
+        self.h = {}
+
+    def _set_camera(self) -> None:
+        a = self.scenario.tyre.a
+        self.client.camera.position = (-2.0 * a, -2.4 * a, 1.9 * a)
+        self.client.camera.look_at = (0.0, 0.0, 0.15 * a)
+
+    # ------------------------------------------------------------------ GUI
+    def _build_gui(self) -> None:
+        gui = self.client.gui
+        self.h: dict[str, Any] = {}
+        h = self.h
+        gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        self._title = gui.add_markdown(self._title_md())
+        self._readout = gui.add_html(self._readout_html(None))
+        self._legend = gui.add_html("")
+        self._colorbar = gui.add_image(np.zeros((24, 256, 4), dtype=np.uint8))
+        self._colorbar_ticks = gui.add_markdown("")
+        self._factors = gui.add_markdown("")
+        tabs = gui.add_tab_group()
+
+        with tabs.add_tab("Explore", viser.Icon.ADJUSTMENTS):
+            with gui.add_folder("Slip"):
+                h["definition"] = gui.add_dropdown(
+                    "Slip definition",
+                    tuple(DEFINITION_LABELS.values()),
+                    initial_value=DEFINITION_LABELS["theoretical"],
+                )
+                h["sigma_x"] = gui.add_slider("σx longitudinal (-)", -0.9, 0.9, 0.005, 0.0)
+                h["sigma_y"] = gui.add_slider("σy lateral (-)", -0.9, 0.9, 0.005, 0.0)
+                h["kappa_x"] = gui.add_slider("κx longitudinal (-)", -0.9, 0.9, 0.005, 0.0)
+                h["alpha_deg"] = gui.add_slider("α slip angle (deg)", -45.0, 45.0, 0.1, 0.0)
+                h["phi"] = gui.add_slider("ϕ spin (1/m)", -40.0, 40.0, 0.1, 0.0)
+                h["gamma_deg"] = gui.add_slider("γ camber (deg)", -60.0, 60.0, 0.5, 0.0)
+                h["phi_psi"] = gui.add_slider("ϕψ turn spin (1/m)", -40.0, 40.0, 0.1, 0.0)
+            with gui.add_folder("Friction and load"):
+                h["mu"] = gui.add_slider("μ friction (-)", 0.1, 2.0, 0.01, 1.0)
+                h["mu_inf"] = gui.add_checkbox("μ = ∞ (vanishing sliding)", False)
+                h["Fz"] = gui.add_slider("Fz load (N)", 500.0, 10000.0, 50.0, 3000.0)
+            self._plot_folder = gui.add_folder("Plots")
+            with self._plot_folder:
+                self._build_plots()
+            h["reset"] = gui.add_button("Reset", icon=viser.Icon.REFRESH)
+
+        with tabs.add_tab("Tyre", viser.Icon.CIRCLE):
+            with gui.add_folder("Contact patch"):
+                h["shape"] = gui.add_dropdown(
+                    "Shape", ("rectangular", "elliptical"), initial_value="rectangular"
+                )
+                h["thin"] = gui.add_checkbox("Thin tyre (line model, Sect. 3.4)", False)
+                h["a"] = gui.add_slider("a half-length (m)", 0.02, 0.2, 0.001, 0.075)
+                h["b"] = gui.add_slider("b half-width (m)", 0.01, 0.2, 0.001, 0.05)
+            with gui.add_folder("Tread"):
+                h["stiff_mode"] = gui.add_dropdown(
+                    "Stiffness given as", STIFFNESS_LABELS, initial_value=STIFFNESS_LABELS[0]
+                )
+                h["C_sigma"] = gui.add_number(
+                    "Cσ slip stiffness (N)", 3.0e4, min=1.0e2, max=1.0e7, step=100.0
+                )
+                h["k"] = gui.add_number("k tread stiffness (N/m³)", 2.67e7, min=1.0e4, max=1.0e11, step=1.0e5)
+                h["aniso"] = gui.add_slider("ky/kx anisotropy (-)", 0.25, 4.0, 0.05, 1.0)
+            with gui.add_folder("Wheel (camber)"):
+                h["Rr"] = gui.add_number("Rr rolling radius (m)", 0.3, min=0.05, max=2.0, step=0.01)
+                h["eps_gamma"] = gui.add_slider("εγ camber reduction (-)", 0.0, 0.95, 0.01, 0.0)
+            with gui.add_folder("Solver"):
+                h["method"] = gui.add_dropdown("Method", tuple(METHOD_LABELS.values()), initial_value="auto")
+                h["n_xi"] = gui.add_slider("grid n_ξ (cells per row)", 10, 400, 10, 100)
+                h["n_eta"] = gui.add_slider("grid n_η (rows)", 2, 160, 2, 40)
+
+        with tabs.add_tab("Display", viser.Icon.EYE):
+            h["quantity"] = gui.add_dropdown(
+                "Surface", tuple(QUANTITY_LABELS.values()), initial_value=QUANTITY_LABELS["qt"]
+            )
+            h["show_bound"] = gui.add_checkbox("Friction bound μqz", True)
+            h["show_pressure"] = gui.add_checkbox("Pressure qz", False)
+            h["show_bristles"] = gui.add_checkbox("Bristles (root → tip)", True)
+            h["magnification"] = gui.add_slider("Bristle magnification (0 = auto)", 0.0, 500.0, 1.0, 0.0)
+            h["show_edges"] = gui.add_checkbox("Edges", True)
+            h["show_vectors"] = gui.add_checkbox("Force Ft and moment Mz", True)
+            h["opacity"] = gui.add_slider("Surface opacity", 0.2, 1.0, 0.05, 1.0)
+
+        with tabs.add_tab("Presets", viser.Icon.FOLDER):
+            self._presets = list_presets(self.app.preset_dirs)
+            labels = tuple(p.label for p in self._presets) or ("default",)
+            h["preset"] = gui.add_dropdown("Preset", labels, initial_value=labels[0])
+            self._note = gui.add_markdown(self._note_md())
+            h["preset_name"] = gui.add_text("Name for saving", "my_scenario")
+            h["save"] = gui.add_button("Save preset", icon=viser.Icon.DEVICE_FLOPPY)
+
+        with tabs.add_tab("Equations", viser.Icon.MATH):
+            self._equations = gui.add_markdown("", image_root=EQUATION_DIR)
+
+        for name in (
+            "sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "gamma_deg", "phi_psi", "mu", "Fz",
+            "a", "b", "aniso", "eps_gamma", "n_xi", "n_eta", "magnification", "opacity",
+        ):  # fmt: skip
+            h[name].on_update(self._callback(name, interactive=True))
+        for name in (
+            "definition", "mu_inf", "shape", "thin", "stiff_mode", "C_sigma", "k", "Rr", "method", "quantity",
+            "show_bound", "show_pressure", "show_bristles", "show_edges", "show_vectors",
+        ):  # fmt: skip
+            h[name].on_update(self._callback(name, interactive=False))
+        h["preset"].on_update(self._on_preset)
+        h["save"].on_click(self._on_save)
+        h["reset"].on_click(self._on_reset)
+        self._sync_controls()
+
+    def _build_plots(self) -> None:
+        gui = self.client.gui
+        empty = (np.array([0.0, 1.0]), np.array([0.0, 0.0]))
+        for key in (
+            "friction_circle",
+            "lateral_Fy",
+            "lateral_Mz",
+            "longitudinal_Fx",
+            "gough",
+            "spin_Fy",
+            "spin_Mz",
+        ):
+            scales = {
+                "x": {"time": False, "auto": False, "range": (0.0, 1.0)},
+                "y": {"auto": False, "range": (-1.0, 1.0)},
+            }
+            self._plots[key] = gui.add_uplot(
+                data=empty, series=({"label": "x"}, {"label": "y"}), aspect=1.3, scales=scales,
+                visible=not key.startswith("spin"),
+            )  # fmt: skip
+        self._plot_series_count: dict[str, int] = {}
+
+    def _callback(self, name: str, interactive: bool):
+        def cb(event: viser.GuiEvent) -> None:
+            if self._syncing or self._closed:
+                return
+            self._on_control(name, interactive)
+
+        return cb
+
+    # ------------------------------------------------------------------ state <-> controls
+    def _definition(self) -> str:
+        return LABEL_TO_DEFINITION.get(self.h["definition"].value, "theoretical")
+
+    def _controls_to_dict(self, changed: str) -> dict[str, Any]:
+        """The scenario dict the controls describe (not yet validated)."""
+        h = self.h
+        d = copy.deepcopy(self.scenario.to_dict())
+        definition = self._definition()
+        if changed == "definition":
+            slip = self._convert_slip(definition)
+        elif definition == "theoretical":
+            slip = {"sigma_x": h["sigma_x"].value, "sigma_y": h["sigma_y"].value, "phi": h["phi"].value}
+        elif definition == "practical":
+            slip = {"kappa_x": h["kappa_x"].value, "alpha_deg": h["alpha_deg"].value, "phi": h["phi"].value}
+        else:
+            slip = {
+                "kappa_x": h["kappa_x"].value, "alpha_deg": h["alpha_deg"].value,
+                "gamma_deg": h["gamma_deg"].value, "phi_psi": h["phi_psi"].value,
+            }  # fmt: skip
+        d["slip"] = {"definition": definition, **{k: float(v) for k, v in slip.items()}}
+        shape = h["shape"].value
+        a, b = float(h["a"].value), float(h["b"].value)
+        thin = bool(h["thin"].value)
+        tyre: dict[str, Any] = {
+            "shape": shape, "a": a, "b": b, "Fz": float(h["Fz"].value),
+            "mu": math.inf if h["mu_inf"].value else float(h["mu"].value),
+            "Rr": float(h["Rr"].value), "eps_gamma": float(h["eps_gamma"].value), "thin": thin,
+        }  # fmt: skip
+        ratio = float(h["aniso"].value)
+        by_cs = h["stiff_mode"].value == STIFFNESS_LABELS[0]
+        if abs(ratio - 1.0) < 1e-12:
+            if by_cs:
+                tyre["C_sigma"] = float(h["C_sigma"].value)
+            else:
+                tyre["k"] = float(h["k"].value)
+        else:
+            kx = (
+                float(h["C_sigma"].value) / (area_factor(shape, thin) * a * a * b)
+                if by_cs
+                else float(h["k"].value)
+            )
+            tyre["kx"], tyre["ky"] = kx, kx * ratio
+        for key in ("Cx", "Cy"):
+            if key in d.get("tyre", {}):
+                tyre[key] = d["tyre"][key]
+        d["tyre"] = tyre
+        d["solve"] = {
+            "theory": "classic",
+            "method": LABEL_TO_METHOD.get(h["method"].value, "auto"),
+            "grid": [int(h["n_xi"].value), int(h["n_eta"].value)],
+        }
+        return d
+
+    def _convert_slip(self, definition: str) -> dict[str, float]:
+        """The current operating point expressed in another slip definition (1.9)-(1.12)."""
+        s, t = self.scenario.slip, self.scenario.tyre
+        if definition == "theoretical":
+            return {"sigma_x": s.sigma_x, "sigma_y": s.sigma_y, "phi": s.phi}
+        sx = min(s.sigma_x, 0.95)
+        kx, ky = slips.theoretical_to_practical(sx, s.sigma_y)
+        alpha = math.degrees(math.atan(float(ky)))
+        if definition == "practical":
+            return {"kappa_x": float(kx), "alpha_deg": alpha, "phi": s.phi}
+        limit = (1.0 - t.eps_gamma) / t.Rr * math.sin(math.radians(60.0))
+        pg = max(-limit, min(limit, s.phi_gamma))
+        gamma = math.degrees(float(slips.camber_from_spin(pg, t.Rr, t.eps_gamma)))
+        return {"kappa_x": float(kx), "alpha_deg": alpha, "gamma_deg": gamma, "phi_psi": s.phi - pg}
+
+    def _display_from_controls(self) -> DisplayOptions:
+        h = self.h
+        mag = float(h["magnification"].value)
+        return replace(
+            self.display,
+            quantity=LABEL_TO_QUANTITY.get(h["quantity"].value, "qt"),
+            show_bound=bool(h["show_bound"].value),
+            show_pressure=bool(h["show_pressure"].value),
+            show_bristles=bool(h["show_bristles"].value),
+            bristle_magnification=None if mag <= 0.0 else mag,
+            show_edges=bool(h["show_edges"].value),
+            show_vectors=bool(h["show_vectors"].value),
+            surface_opacity=float(h["opacity"].value),
+        )
+
+    def _sync_controls(self) -> None:
+        """Set every control from the current state (callbacks are ignored meanwhile)."""
+        h, scn = self.h, self.scenario
+        self._syncing = True
+        try:
+            s, t = scn.slip, scn.tyre
+            vals = dict(s.values)
+            h["definition"].value = DEFINITION_LABELS[s.definition]
+            th = {"sigma_x": s.sigma_x, "sigma_y": s.sigma_y, "phi": s.phi}
+            conv = self._convert_slip("geometrical") if s.definition != "geometrical" else {}
+            for key in ("sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "gamma_deg", "phi_psi"):
+                if key in vals:
+                    v = vals[key]
+                elif key == "alpha_deg" and "alpha" in vals:
+                    v = math.degrees(vals["alpha"])
+                elif key == "alpha_deg" and "kappa_y" in vals:
+                    v = math.degrees(math.atan(vals["kappa_y"]))
+                elif key == "gamma_deg" and "gamma" in vals:
+                    v = math.degrees(vals["gamma"])
+                elif key in th:
+                    v = th[key]
+                else:
+                    v = conv.get(key, 0.0)
+                self._set_clamped(h[key], v)
+            self._set_clamped(h["mu"], t.mu if math.isfinite(t.mu) else 1.0)
+            h["mu_inf"].value = not math.isfinite(t.mu)
+            self._set_clamped(h["Fz"], t.Fz)
+            h["shape"].value = t.shape
+            h["thin"].value = t.thin
+            self._set_clamped(h["a"], t.a)
+            self._set_clamped(h["b"], t.b)
+            spec = scn.tyre_spec
+            if "k" in spec:
+                h["stiff_mode"].value = STIFFNESS_LABELS[1]
+            elif "C_sigma" in spec:
+                h["stiff_mode"].value = STIFFNESS_LABELS[0]
+            h["C_sigma"].value = float(t.C_sigma_x)
+            h["k"].value = float(t.kx)
+            self._set_clamped(h["aniso"], t.ky / t.kx)
+            h["Rr"].value = float(t.Rr)
+            self._set_clamped(h["eps_gamma"], t.eps_gamma)
+            h["method"].value = METHOD_LABELS.get(scn.solve.method, "auto")
+            self._set_clamped(h["n_xi"], scn.solve.grid[0])
+            self._set_clamped(h["n_eta"], scn.solve.grid[1])
+            self._update_visibility()
+            self._title.content = self._title_md()
+            if hasattr(self, "_note"):
+                self._note.content = self._note_md()
+        finally:
+            self._syncing = False
+
+    @staticmethod
+    def _set_clamped(handle: Any, value: float) -> None:
+        lo, hi = getattr(handle, "min", None), getattr(handle, "max", None)
+        v = float(value)
+        if lo is not None and hi is not None:
+            v = min(max(v, lo), hi)
+        if isinstance(handle.value, int) and not isinstance(handle.value, bool):
+            v = int(round(v))
+        handle.value = v
+
+    def _update_visibility(self) -> None:
+        h = self.h
+        d = self._definition()
+        h["sigma_x"].visible = h["sigma_y"].visible = d == "theoretical"
+        h["kappa_x"].visible = h["alpha_deg"].visible = d != "theoretical"
+        h["phi"].visible = d != "geometrical"
+        h["gamma_deg"].visible = h["phi_psi"].visible = d == "geometrical"
+        cs = h["stiff_mode"].value == STIFFNESS_LABELS[0]
+        h["C_sigma"].visible = cs
+        h["k"].visible = not cs
+        h["mu"].disabled = bool(h["mu_inf"].value)
+        h["b"].disabled = False
+
+    # ------------------------------------------------------------------ events
+    def _notify_error(self, title: str, exc: Exception) -> None:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        self.client.add_notification(title, msg, color="red", auto_close_seconds=8.0)
+
+    def _on_control(self, name: str, interactive: bool) -> None:
+        with self._lock:
+            try:
+                if name in ("quantity", "show_bound", "show_pressure", "show_bristles", "magnification",
+                            "show_edges", "show_vectors", "opacity"):  # fmt: skip
+                    self.display = self._display_from_controls()
+                    self._submit(interactive)
+                    return
+                d = self._controls_to_dict(name)
+                scn = scenario_from_dict(d)
+            except ValueError as exc:
+                self._notify_error("Invalid input", exc)
+                self._sync_controls()  # the last valid state stays on screen
+                return
+            self.scenario = scn
+            if name in ("definition", "stiff_mode", "mu_inf", "shape", "thin"):
+                self._sync_controls()
+            self._submit(interactive)
+
+    def _on_preset(self, event: viser.GuiEvent) -> None:
+        if self._syncing or self._closed:
+            return
+        label = self.h["preset"].value
+        entry = next((p for p in self._presets if p.label == label), None)
+        with self._lock:
+            try:
+                if entry is None:
+                    raise ValueError(f"preset {label!r} is not available")
+                scn = load_preset(entry)
+            except (ValueError, OSError) as exc:
+                self._notify_error("Preset not loaded", exc)
+                return
+            self.scenario = scn
+            self._sync_controls()
+            self._set_camera()
+            self._submit(False)
+
+    def _on_save(self, event: viser.GuiEvent) -> None:
+        name = str(self.h["preset_name"].value)
+        try:
+            scn = self.scenario.with_meta(title=name, description="Saved from the patchviz explorer.")
+            path = save_user_preset(scn, name)
+        except (ValueError, OSError) as exc:
+            self._notify_error("Preset not saved", exc)
+            return
+        self._presets = list_presets(self.app.preset_dirs)
+        self._syncing = True
+        try:
+            self.h["preset"].options = tuple(p.label for p in self._presets)
+        finally:
+            self._syncing = False
+        self.client.add_notification("Preset saved", str(path), color="green", auto_close_seconds=5.0)
+
+    def _on_reset(self, event: viser.GuiEvent) -> None:
+        with self._lock:
+            self.scenario = self.initial
+            self.display = DisplayOptions()
+            self._syncing = True
+            try:
+                h = self.h
+                h["quantity"].value = QUANTITY_LABELS["qt"]
+                h["show_bound"].value, h["show_pressure"].value, h["show_bristles"].value = True, False, True
+                h["show_edges"].value, h["show_vectors"].value = True, True
+                h["magnification"].value, h["opacity"].value = 0.0, 1.0
+            finally:
+                self._syncing = False
+            self._sync_controls()
+            self._set_camera()
+            self._submit(False)
+
+    def _submit(self, interactive: bool) -> None:
+        self._serial += 1
+        self.worker.submit(Request(self.scenario, self.display, self._serial), interactive=interactive)
+
+    # ------------------------------------------------------------------ rendering (worker thread)
+    def _render(self, req: Request, coarse: bool) -> None:
+        if self._closed:
+            return
+        scn = req.scenario
+        n_xi, n_eta = scn.solve.grid
+        if coarse and (n_xi > COARSE_GRID[0] or n_eta > COARSE_GRID[1]):
+            scn = scn.with_solve(grid=[min(n_xi, COARSE_GRID[0]), min(n_eta, COARSE_GRID[1])])
+        try:
+            result = api.solve(scn)
+            scene = build_patch_scene(result, req.display)
+        except ValueError as exc:
+            self._notify_error("Cannot solve", exc)
+            return
+        static_key = (scn.tyre, req.display)
+        static = build_static_scene(scn.tyre, req.display) if static_key != self._last_static_key else None
+        now = time.monotonic()
+        do_plots = (not coarse) or (now - self._last_plot_time >= PLOT_INTERVAL)
+        plots = self._plot_data(req.scenario, result, coarse) if do_plots else None
+        eq_key = (result.model, scn.tyre.shape, scn.tyre.thin)
+        with self.client.atomic():
+            if static is not None:
+                self._write_scene(static, prefix="/road")
+                self._last_static_key = static_key
+            self._write_scene(scene, prefix="/patch")
+            self._readout.content = self._readout_html(result)
+            self._write_legend(scene)
+            if plots is not None:
+                self._write_plots(plots)
+                self._last_plot_time = now
+            if eq_key != self._last_equations:
+                self._equations.content = self._equations_md(result)
+                self._last_equations = eq_key
+        self.client.flush()
+        self.last_result = result
+        self.last_rendered_serial = req.serial
+        self.renders += 1
+
+    def _write_scene(self, scene: SceneData, prefix: str) -> None:
+        api_ = self.client.scene
+        seen = set()
+        for name, m in scene.meshes.items():
+            seen.add(name)
+            old = self._nodes.get(name)
+            if m.vertex_colors is not None:
+                tm = trimesh.Trimesh(m.vertices, m.faces, vertex_colors=m.vertex_colors, process=False)
+                if old is not None:
+                    old[0].remove()
+                handle = api_.add_mesh_trimesh(name, tm, cast_shadow=False, receive_shadow=False)
+                self._nodes[name] = (handle, "trimesh", None)
+            else:
+                sig = (m.faces.shape, m.color, round(m.opacity, 4))
+                if old is not None and old[1] == "simple" and old[2] == sig:
+                    old[0].vertices = m.vertices
+                else:
+                    if old is not None:
+                        old[0].remove()
+                    handle = api_.add_mesh_simple(
+                        name, m.vertices, m.faces, color=tuple(int(c) for c in m.color), opacity=m.opacity,
+                        side="double" if m.double_sided else "front", flat_shading=False,
+                        cast_shadow=False, receive_shadow=False,
+                    )  # fmt: skip
+                    self._nodes[name] = (handle, "simple", sig)
+        for name, ln in scene.lines.items():
+            seen.add(name)
+            old = self._nodes.get(name)
+            if old is not None:
+                old[0].remove()
+            handle = api_.add_line_segments(
+                name, ln.points, ln.colors, thickness=ln.thickness, thickness_units="screen"
+            )
+            self._nodes[name] = (handle, "lines", None)
+        for name, lb in scene.labels.items():
+            seen.add(name)
+            old = self._nodes.get(name)
+            if old is not None and old[1] == "label" and old[2] == lb.text:
+                old[0].position = tuple(float(c) for c in lb.position)
+                continue
+            if old is not None:
+                old[0].remove()
+            handle = api_.add_label(name, lb.text, position=tuple(float(c) for c in lb.position))
+            self._nodes[name] = (handle, "label", lb.text)
+        for name in [n for n in self._nodes if n.startswith(prefix) and n not in seen]:
+            self._nodes.pop(name)[0].remove()
+
+    def _write_legend(self, scene: SceneData) -> None:
+        items = "".join(
+            f'<span style="display:inline-block;width:0.9em;height:0.9em;background:{html.escape(c)};'
+            f'margin:0 0.3em 0 0.8em;vertical-align:middle;border-radius:2px"></span>{html.escape(t)}'
+            for t, c in scene.legend
+        )
+        self._legend.content = f'<div style="font-size:0.85em;line-height:1.8">{items}</div>'
+        cb = scene.colorbar
+        if cb is not None:
+            self._colorbar.image = cb.image
+            ticks = " · ".join(lbl for _, lbl in cb.ticks)
+            self._colorbar_ticks.content = f"**{cb.title}** ({cb.unit}): {ticks}"
+        info = scene.info
+        parts = []
+        if "magnification" in info:
+            parts.append(f"bristles ×{info['magnification']:.0f}")
+        if "height_scale" in info:
+            parts.append(f"stress height {info['height_scale'] * 1e6:.3g} mm/MPa")
+        self._factors.content = ", ".join(parts)
+
+    # ------------------------------------------------------------------ plots
+    def _plot_data(self, scn: Scenario, result: Any, coarse: bool) -> dict[str, Any]:
+        grid = PLOT_GRID_INTERACTIVE if coarse else PLOT_GRID_REST
+        n_xi, n_eta = scn.solve.grid
+        pscn = scn.with_solve(grid=[min(n_xi, grid[0]), min(n_eta, grid[1])])
+        d = scn.slip.definition
+        pdef = "theoretical" if d == "theoretical" else "geometrical"
+        vals = dict(scn.slip.values)
+        s = scn.slip
+        if pdef == "theoretical":
+            lon, lat = s.sigma_x, s.sigma_y
+            lat_marker = lat
+        else:
+            lon = vals.get("kappa_x", 0.0)
+            lat = vals.get("alpha_deg", math.degrees(vals.get("alpha", math.atan(vals.get("kappa_y", 0.0)))))
+            lat_marker = lat
+        Fx, Fy, Mz = float(result.Fx), float(result.Fy), float(result.Mz)
+        ref_lat = _others(lat, (0.05, 0.1, 0.2) if pdef == "theoretical" else (3.0, 6.0, 12.0))
+        ref_lon = _others(lon, (0.0, 0.1, 0.2))
+        out: dict[str, Any] = {}
+        fc = sweeps.friction_circle(pscn, lateral=(lat, *ref_lat), definition=pdef, n=PLOT_N)
+        out["friction_circle"] = make_plot_data(fc, marker=(Fx, Fy))
+        fy, mz, gough = sweeps.lateral_curves(pscn, longitudinal=(lon, *ref_lon), definition=pdef, n=PLOT_N)
+        out["lateral_Fy"] = make_plot_data(fy, marker=(lat_marker, Fy))
+        out["lateral_Mz"] = make_plot_data(mz, marker=(lat_marker, Mz))
+        out["gough"] = make_plot_data(gough, marker=(Fy, Mz))
+        fx = sweeps.longitudinal_curves(pscn, lateral=(lat, *ref_lat[:2]), definition=pdef, n=PLOT_N)
+        out["longitudinal_Fx"] = make_plot_data(fx, marker=(lon, Fx))
+        spin_active = abs(s.phi) > 0.0 or scn.tyre.thin
+        if spin_active:
+            sfy, smz = sweeps.spin_curves(pscn, n=2 * PLOT_N + 1)
+            key_val = vals.get("phi_psi", s.phi) if d == "geometrical" else s.phi
+            out["spin_Fy"] = make_plot_data(sfy, marker=(key_val, Fy))
+            out["spin_Mz"] = make_plot_data(smz, marker=(key_val, Mz))
+        return out
+
+    def _write_plots(self, plots: dict[str, Any]) -> None:
+        for key, handle in self._plots.items():
+            pd = plots.get(key)
+            if pd is None:
+                if handle.visible:
+                    handle.visible = False
+                continue
+            kw = uplot_kwargs(pd)
+            series = [dict(x) for x in kw["series"]]
+            if len(series) > 1 and pd.marker_series_index != 0:
+                series[1]["width"] = 3.5  # the curve through the current operating point
+                series[1]["label"] = f"{series[1]['label']} (current)"
+            data = tuple(np.asarray(a, dtype=np.float64) for a in kw["data"])
+            sig = (
+                tuple(x.get("label") for x in series),
+                tuple(a.get("label") for a in kw["axes"]),
+                kw["title"],
+            )
+            if self._plot_series_count.get(key) != sig:
+                handle.series = tuple(series)
+                handle.axes = tuple(kw["axes"])
+                handle.title = kw["title"]
+                self._plot_series_count[key] = sig
+            handle.data = data
+            handle.scales = kw["scales"]
+            if not handle.visible:
+                handle.visible = True
+
+    # ------------------------------------------------------------------ text
+    def _title_md(self) -> str:
+        m = self.scenario.meta
+        ref = f" · {m.get('reference')}" if m.get("reference") else ""
+        return f"**patchviz** · {html.escape(m.get('title', ''))}{ref}"
+
+    def _note_md(self) -> str:
+        m = self.scenario.meta
+        parts = [f"**{m.get('title', '')}**"]
+        if m.get("description"):
+            parts.append(m["description"])
+        if m.get("note"):
+            parts.append(f"*What to look at:* {m['note']}")
+        return "\n\n".join(parts)
+
+    def _readout_html(self, r: Any) -> str:
+        if r is None:
+            return "<div>solving…</div>"
+        p = r.params
+        rows = [
+            ("Fx", _fmt(float(r.Fx), "N")), ("Fy", _fmt(float(r.Fy), "N")), ("Mz", _fmt(float(r.Mz), "N·m")),
+            ("Ft/μFz", _fmt(float(r.Ft_over_muFz), "", 3)),
+            ("adhesion", f"{100 * float(r.adhesion_fraction):.1f} % of area"),
+            ("λad (centre)", _fmt(float(r.adhesion_length()) * 1000.0, "mm", 3)),
+            ("trail tp", _fmt(float(r.trail) * 1000.0, "mm", 3)),
+            ("σcr", _fmt(p.sigma_cr, "", 3)), ("ϕcr", _fmt(p.phi_cr, "1/m", 3)),
+            ("route", f"{html.escape(r.method.replace('_', ' '))} ({html.escape(r.model)})"),
+        ]  # fmt: skip
+        cells = "".join(
+            f'<tr><td style="padding:1px 8px 1px 0;color:#555">{k}</td><td style="text-align:right;'
+            f'font-variant-numeric:tabular-nums"><b>{v}</b></td></tr>'
+            for k, v in rows
+        )
+        return f'<table style="font-size:0.9em;width:100%">{cells}</table>'
+
+    def _equations_md(self, r: Any) -> str:
+        p = r.params
+        model = "numerical" if r.method == "numerical" else r.model
+        try:
+            paths = equation_images(model, p.shape, p.thin)
+        except (ValueError, KeyError, OSError):
+            paths = []
+        eqs = ", ".join(f"({e})" for e in r.equations)
+        lines = [f"Route: **{r.method.replace('_', ' ')}** ({r.model}).", "", f"Equations used: {eqs}", ""]
+        for path in paths:
+            lines += [f"![{path.stem}]({path.name})", ""]
+        return "\n".join(lines)

@@ -1,0 +1,90 @@
+"""The book's equations as images, for the explorer's panels (viser's markdown renders no LaTeX).
+
+The PNGs live in ``patchviz/static/equations/`` (installed with the package), one per equation set,
+rendered once by ``docs/render_equations.py`` and committed. ``index.json`` there maps each model
+of the solver (``SteadyResult.model``: "vanishing_sliding", "translational", "pure_spin",
+"lateral_spin", and "numerical" for the march) and each patch ("rectangular", "elliptical", or
+"thin" for the rectangular line model of Sects. 3.4-3.5) to the images that apply, e.g. the
+translational closed form on the ellipse → translational.png, translational_ellipse.png,
+critical.png, pressure.png, stiffness_ellipse.png, friction.png, trail.png.
+
+Pure standard library: no viser, no image decoding.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+__all__ = ["equations_dir", "equation_index", "equation_images", "images_for_result", "MODELS", "SHAPES"]
+
+MODELS = ("vanishing_sliding", "translational", "pure_spin", "lateral_spin", "numerical")
+SHAPES = ("rectangular", "elliptical")
+
+
+def equations_dir() -> Path:
+    """The installed folder of the equation images (``patchviz/static/equations``)."""
+    root = resources.files("patchviz").joinpath("static").joinpath("equations")
+    if not isinstance(root, Path):  # e.g. a zipped install: the explorer needs real files
+        raise RuntimeError(f"patchviz's equation images are not on the file system ({root!r})")
+    return root
+
+
+@lru_cache(maxsize=1)
+def _load_index() -> dict[str, Any]:
+    path = equations_dir() / "index.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise RuntimeError(f"cannot read the equation index {path}: {e}") from None
+
+
+def equation_index() -> dict[str, Any]:
+    """The parsed ``index.json`` (a copy): ``images`` (file → title, equation numbers), ``models``
+    (model → patch → files), ``aliases`` (other model names → an indexed one)."""
+    return json.loads(json.dumps(_load_index()))
+
+
+def _variant(shape: str, thin: bool) -> str:
+    if shape not in SHAPES:
+        raise ValueError(
+            f"shape = {shape!r} is not valid; valid values: {', '.join(repr(s) for s in SHAPES)}"
+        )
+    if not isinstance(thin, bool):
+        raise ValueError(f"thin = {thin!r} is not a boolean; valid values: True, False")
+    if thin and shape != "rectangular":
+        raise ValueError(f"thin = True with shape = {shape!r}: the thin-tyre line model is rectangular")
+    return "thin" if thin else shape
+
+
+def equation_images(model: str, shape: str, thin: bool) -> list[Path]:
+    """The equation images (absolute paths, in display order) for a solver ``model`` on a patch.
+
+    ``model`` is a name of :data:`MODELS` or ``SteadyResult.model`` as the solver sets it ("march"
+    and "march-richardson" mean "numerical"); ``shape`` is "rectangular" or "elliptical"; ``thin``
+    selects the thin-tyre line model (rectangular only). A ValueError names the valid values, e.g.
+    for "pure_spin" on a patch of finite width, which the closed forms never produce.
+    """
+    index = _load_index()
+    name = index.get("aliases", {}).get(model, model)
+    models = index["models"]
+    if name not in models:
+        valid = ", ".join(repr(m) for m in (*models, *index.get("aliases", {})))
+        raise ValueError(f"model = {model!r} is not known; valid values: {valid}")
+    variant = _variant(shape, thin)
+    table = models[name]
+    if variant not in table:
+        raise ValueError(
+            f"model {model!r} does not apply to the {variant} patch; it applies to: {', '.join(table)}"
+        )
+    root = equations_dir()
+    return [root / f for f in table[variant]]
+
+
+def images_for_result(result: Any) -> list[Path]:
+    """:func:`equation_images` for a :class:`~patchviz.core.result.SteadyResult`."""
+    p = result.params
+    return equation_images(result.model, p.shape, bool(p.thin))

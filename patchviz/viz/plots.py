@@ -1,0 +1,218 @@
+"""Plot data for uPlot's "aligned" mode, built from :class:`patchviz.sweeps.CurveFamily` (no viser).
+
+uPlot in aligned mode draws every series over ONE shared, ascending x array. :func:`make_plot_data`
+builds the union of the curves' x values, interpolates each curve onto it (NaN outside the
+curve's own x-range, so there are no interior gaps) and appends a series for the operating-point
+marker; :func:`uplot_kwargs` turns that into the keyword arguments of viser's ``add_uplot`` as
+plain dicts, lists and tuples.
+
+Curves that are not single-valued in x. A curve is first cleaned (non-finite points dropped,
+consecutive points with the same x — within 1e-9 of the family's x-span — merged when their y
+agree within 1e-9 of the y-span). If its x then runs monotonically (either direction) it is one
+series, sorted ascending. Otherwise the given order is taken as the path order (every
+:mod:`patchviz.sweeps` curve is ordered by its swept slip) and the curve is split at every
+reversal of the x direction (and at every vertical jump, equal x with different y) into
+monotone branches, e.g. a friction-circle curve that folds back; each branch becomes its own
+series, with the curve's colour and the label "<label> [branch k]". Consecutive branches share
+their turning point, so the drawn polyline is the original one. (Unordered samples of a
+function are therefore not re-sorted but split; pass curves in parameter order.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..sweeps import CurveFamily
+from . import colors
+
+PAD_FRACTION = 0.05
+
+
+@dataclass(frozen=True)
+class PlotData:
+    """Aligned plot data: ``x`` (float64, ascending, unique) shared by every series in ``ys``.
+
+    labels and colors ("#rrggbb") are parallel to ``ys``; the marker series, if any, is the last
+    one (index ``marker_series_index``, else None) and is NaN except at the marker's x. x_label
+    and y_label carry the units; x_range, y_range are finite (lo, hi) with ~5 % padding.
+    """
+
+    x: np.ndarray
+    ys: tuple[np.ndarray, ...]
+    labels: tuple[str, ...]
+    colors: tuple[str, ...]
+    x_label: str
+    y_label: str
+    title: str
+    x_range: tuple[float, float]
+    y_range: tuple[float, float]
+    marker_series_index: int | None = None
+
+
+def _branches(x: np.ndarray, y: np.ndarray, xtol: float, ytol: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Split one curve into branches that are strictly monotone in x (returned ascending)."""
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if x.size == 0:
+        return []
+    # merge consecutive duplicates of x (keep the first) when y agrees; else break there
+    pieces: list[list[int]] = [[0]]
+    for i in range(1, x.size):
+        last = pieces[-1][-1]
+        if abs(x[i] - x[last]) <= xtol:
+            if abs(y[i] - y[last]) <= ytol:
+                continue
+            pieces.append([i])  # vertical jump: new branch starting at this point
+            continue
+        cur = pieces[-1]
+        if len(cur) >= 2:
+            d_prev = x[cur[-1]] - x[cur[-2]]
+            d_new = x[i] - x[cur[-1]]
+            if d_prev * d_new < 0:  # reversal: the turning point starts the next branch too
+                pieces.append([cur[-1], i])
+                continue
+        cur.append(i)
+    out = []
+    for idx in pieces:
+        bx, by = x[idx], y[idx]
+        order = np.argsort(bx, kind="stable")
+        out.append((bx[order], by[order]))
+    return out
+
+
+def _thin(union: np.ndarray, must: np.ndarray, max_points: int) -> np.ndarray:
+    """Keep ``must`` (a subset of ``union``) and fill up to ``max_points`` evenly from the rest."""
+    if union.size <= max_points:
+        return union
+    keep = np.isin(union, must)
+    budget = max_points - int(keep.sum())
+    if budget > 0:
+        rest = np.nonzero(~keep)[0]
+        pick = rest[np.unique(np.round(np.linspace(0, rest.size - 1, budget)).astype(int))]
+        keep[pick] = True
+    return union[keep]
+
+
+def _padded_range(vals: np.ndarray) -> tuple[float, float]:
+    v = vals[np.isfinite(vals)]
+    if v.size == 0:
+        return (-1.0, 1.0)
+    lo, hi = float(v.min()), float(v.max())
+    span = hi - lo
+    pad = PAD_FRACTION * span if span > 0 else max(PAD_FRACTION * abs(lo), 1.0)
+    return (lo - pad, hi + pad)
+
+
+def make_plot_data(
+    family: CurveFamily, marker: tuple[float, float] | None = None, max_points: int = 800
+) -> PlotData:
+    """Aligned plot data of ``family`` with an optional operating-point ``marker`` (x, y).
+
+    The shared x is the sorted, deduplicated union of all curves' x values, thinned to
+    ``max_points`` when longer (every branch's end points and the marker's x are always kept,
+    even beyond ``max_points``). Each branch is interpolated linearly onto it (exactly its own
+    values at its own x) and is NaN outside its own x-range. Units are those of the curves'
+    labels (SI: N, N·m, 1/m; slips dimensionless, angles in deg).
+    """
+    curves = tuple(family.curves)
+    if not curves:
+        raise ValueError(f"family {family.name!r} has no curves")
+    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) or max_points < 2:
+        raise ValueError(f"max_points = {max_points!r} is out of range; valid range: integer >= 2")
+    xs = [np.asarray(c.x, dtype=float).ravel() for c in curves]
+    ys = [np.asarray(c.y, dtype=float).ravel() for c in curves]
+    for c, x, y in zip(curves, xs, ys):
+        if x.shape != y.shape:
+            raise ValueError(f"curve {c.label!r}: x has {x.size} points, y {y.size}; valid: equal lengths")
+    allx = np.concatenate([x[np.isfinite(x)] for x in xs]) if xs else np.zeros(0)
+    ally = np.concatenate([y[np.isfinite(y)] for y in ys]) if ys else np.zeros(0)
+    xspan = float(np.ptp(allx)) if allx.size else 0.0
+    yspan = float(np.ptp(ally)) if ally.size else 0.0
+    xtol = 1e-9 * xspan
+    ytol = 1e-9 * yspan
+
+    series: list[tuple[np.ndarray, np.ndarray]] = []
+    labels: list[str] = []
+    cols: list[str] = []
+    for k, (c, x, y) in enumerate(zip(curves, xs, ys)):
+        br = _branches(x, y, xtol, ytol)
+        base = c.label or (c.y_label if len(curves) == 1 else f"curve {k + 1}")
+        for j, b in enumerate(br):
+            series.append(b)
+            labels.append(base if len(br) == 1 else f"{base} [branch {j + 1}]")
+            cols.append(colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)])
+
+    must = [b[0][[0, -1]] for b in series]
+    if marker is not None:
+        mx, my = (float(v) for v in marker)
+        if not (math.isfinite(mx) and math.isfinite(my)):
+            raise ValueError(f"marker = {marker!r} is not finite; valid: (x, y) finite reals")
+        must.append(np.array([mx]))
+    must_arr = np.unique(np.concatenate(must)) if must else np.zeros(0)
+    union = np.unique(np.concatenate([b[0] for b in series] + [must_arr])) if series else must_arr
+    grid = _thin(union, must_arr, int(max_points))
+    if grid.size == 0:
+        raise ValueError(f"family {family.name!r} has no finite points")
+
+    out_ys: list[np.ndarray] = []
+    for bx, by in series:
+        v = np.full(grid.shape, np.nan)
+        inside = (grid >= bx[0]) & (grid <= bx[-1])
+        v[inside] = np.interp(grid[inside], bx, by)
+        out_ys.append(v)
+    marker_idx = None
+    if marker is not None:
+        m = np.full(grid.shape, np.nan)
+        m[int(np.searchsorted(grid, mx))] = my
+        out_ys.append(m)
+        labels.append("operating point")
+        cols.append(colors.MARKER_HEX)
+        marker_idx = len(out_ys) - 1
+
+    yall = np.concatenate(out_ys) if out_ys else np.zeros(0)
+    return PlotData(
+        x=grid.astype(np.float64),
+        ys=tuple(y.astype(np.float64) for y in out_ys),
+        labels=tuple(labels),
+        colors=tuple(cols),
+        x_label=curves[0].x_label,
+        y_label=curves[0].y_label,
+        title=f"{family.title} ({family.reference})" if family.reference else family.title,
+        x_range=_padded_range(grid),
+        y_range=_padded_range(yall),
+        marker_series_index=marker_idx,
+    )
+
+
+def uplot_kwargs(pd: PlotData) -> dict:
+    """Keyword arguments for viser's ``gui.add_uplot(**kw)``: data (tuple of float64 1-D
+    arrays, x first), series, scales (explicit ranges: the data hold NaN), axes, title, legend,
+    aspect. Plain Python containers only."""
+    series: list[dict] = [{"label": pd.x_label}]
+    for i, (lab, col) in enumerate(zip(pd.labels, pd.colors)):
+        if i == pd.marker_series_index:
+            series.append(
+                {
+                    "label": lab,
+                    "stroke": col,
+                    "width": 0,
+                    "points": {"show": True, "size": 9, "fill": col, "stroke": col},
+                }
+            )
+        else:
+            series.append({"label": lab, "stroke": col, "width": 2})
+    return {
+        "data": (np.asarray(pd.x, dtype=np.float64),) + tuple(np.asarray(y, dtype=np.float64) for y in pd.ys),
+        "series": series,
+        "scales": {
+            "x": {"time": False, "auto": False, "range": [float(pd.x_range[0]), float(pd.x_range[1])]},
+            "y": {"auto": False, "range": [float(pd.y_range[0]), float(pd.y_range[1])]},
+        },
+        "axes": [{"label": pd.x_label}, {"label": pd.y_label}],
+        "title": pd.title,
+        "legend": {"show": True},
+        "aspect": 1.3,
+    }

@@ -1,0 +1,761 @@
+"""Pure builders of the 3-D contact-patch scene (no viser; trimesh only in :func:`scene_to_trimesh`).
+
+Axes. The book's frame is x forward, y right, z **down** (Sect. 2.1). The scene is z-up, and a
+book point (x, y, z) is drawn at scene (X, Y, Z) = (x, −y, −z): a rotation by π about x, so
+handedness is kept. Stress surfaces rise upward, Z = value × height_scale (m of scene height per
+Pa); everything else is in metres.
+
+Moment sense. Mz is a moment about the book's z axis, which points down (scene −Z). By the
+right-hand rule a positive Mz turns x towards y, i.e. it is **clockwise seen from above** (from
+scene +Z looking down); a negative Mz is counter-clockwise seen from above. The "/patch/moment"
+arc is drawn with that sense (arrowhead at the end of the arc) and ``info["moment_sense"]``
+says "clockwise" / "counterclockwise" (seen from above) or "none".
+
+The builders return plain data (:class:`SceneData`): meshes, line segments and labels keyed by
+their scene-node names, a colour bar, a legend and the scale factors used. Every array is
+finite (checked when the item is made).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..core.params import TyreParams
+from ..core.result import SteadyResult
+from . import colors
+
+if TYPE_CHECKING:  # pragma: no cover
+    import trimesh
+
+QUANTITIES = ("qt", "qx", "qy")
+QUANTITY_TITLES = {"qt": "|qt|", "qx": "qx", "qy": "qy"}
+
+# geometry constants, as fractions of the half-length a
+ROAD_Z_FRAC = 0.004  # road plane at Z = −0.004 a
+LIFT_FRAC = 0.003  # lines drawn this far above the road / the surface
+BRISTLE_TARGET_FRAC = 0.25  # auto magnification: largest deflection ↦ 0.25 a
+HEIGHT_TARGET_FRAC = 0.6  # auto height scale: reference stress ↦ 0.6 a
+FORCE_TARGET_FRAC = 1.2  # μFz ↦ 1.2 a
+MOMENT_RADIUS_FRAC = 0.3  # radius of the Mz arc
+MOMENT_GAIN = 3.0 * math.pi  # arc extent (rad) per unit |Mz|/(μFz a)
+MOMENT_MAX_EXTENT = 1.8 * math.pi
+BOUND_OPACITY = 0.25
+PRESSURE_OPACITY = 0.3
+
+# line thicknesses, px
+EDGE_THICKNESS = 3.0
+BRISTLE_THICKNESS = 1.5
+VECTOR_THICKNESS = 4.0
+OUTLINE_THICKNESS = 2.0
+AXES_THICKNESS = 3.0
+SCALE_THICKNESS = 2.0
+
+
+# ---------------------------------------------------------------------- options
+def _is_pos_finite(v: object) -> bool:
+    return (
+        isinstance(v, (int, float, np.integer, np.floating))
+        and not isinstance(v, bool)
+        and math.isfinite(float(v))
+        and float(v) > 0.0
+    )
+
+
+@dataclass(frozen=True)
+class DisplayOptions:
+    """What the patch scene shows, and how.
+
+    quantity : "qt" (|q_t|, Pa), "qx" or "qy" (signed shear stresses, Pa) drawn as the surface.
+    show_bound : the friction bound μqz as a translucent surface (not drawn for μ = ∞).
+    show_pressure : the pressure qz as a translucent surface.
+    show_bristles : the bristle deflections as segments root → root + m·u in the road plane.
+    bristle_magnification : m (dimensionless); None = auto, the largest |u| drawn as 0.25 a.
+    bristle_stride : draw every n-th node along ξ and along η (integer >= 1).
+    show_edges : leading, trailing, sliding and adhesion edges.
+    show_vectors : the force arrow F_t and the Mz arc at O, with labels.
+    height_scale : scene metres of height per Pa; None = auto (:func:`auto_height_scale`).
+    surface_opacity : opacity of the stress surface, in (0, 1].
+    """
+
+    quantity: str = "qt"
+    show_bound: bool = True
+    show_pressure: bool = False
+    show_bristles: bool = True
+    bristle_magnification: float | None = None
+    bristle_stride: int = 2
+    show_edges: bool = True
+    show_vectors: bool = True
+    height_scale: float | None = None
+    surface_opacity: float = 0.9
+
+    def __post_init__(self) -> None:
+        if self.quantity not in QUANTITIES:
+            raise ValueError(
+                f"quantity = {self.quantity!r} is not valid; valid values: {', '.join(QUANTITIES)}"
+            )
+        for name in ("show_bound", "show_pressure", "show_bristles", "show_edges", "show_vectors"):
+            v = getattr(self, name)
+            if not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"{name} = {v!r} is not a boolean; valid values: True, False")
+            object.__setattr__(self, name, bool(v))
+        for name in ("bristle_magnification", "height_scale"):
+            v = getattr(self, name)
+            if v is not None:
+                if not _is_pos_finite(v):
+                    raise ValueError(
+                        f"{name} = {v!r} is out of range; valid range: None (auto) or finite > 0"
+                    )
+                object.__setattr__(self, name, float(v))
+        s = self.bristle_stride
+        if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 1:
+            raise ValueError(f"bristle_stride = {s!r} is out of range; valid range: integer >= 1")
+        object.__setattr__(self, "bristle_stride", int(s))
+        o = self.surface_opacity
+        if not _is_pos_finite(o) or float(o) > 1.0:
+            raise ValueError(f"surface_opacity = {o!r} is out of range; valid range: (0, 1]")
+        object.__setattr__(self, "surface_opacity", float(o))
+
+    @property
+    def signed(self) -> bool:
+        """True for the signed quantities qx, qy."""
+        return self.quantity != "qt"
+
+
+# ---------------------------------------------------------------------- scene items
+def _finite(name: str, arr: np.ndarray) -> None:
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} has non-finite entries; scene arrays must be finite")
+
+
+def _color3(name: str, c: object) -> tuple[int, int, int]:
+    t = tuple(int(v) for v in c)  # type: ignore[union-attr]
+    if len(t) != 3 or not all(0 <= v <= 255 for v in t):
+        raise ValueError(f"{name} = {c!r} is not valid; valid: (r, g, b) with 0-255 integers")
+    return t  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class MeshItem:
+    """A triangle mesh in scene coordinates (m).
+
+    vertices float32 (V, 3); faces uint32 (F, 3) indexing vertices; vertex_colors uint8 RGBA
+    (V, 4) or None; color (r, g, b) 0-255 used when vertex_colors is None; opacity in [0, 1];
+    double_sided: render both faces (the stress surfaces are seen from below too).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    vertex_colors: np.ndarray | None = None
+    color: tuple[int, int, int] | None = None
+    opacity: float = 1.0
+    double_sided: bool = True
+
+    def __post_init__(self) -> None:
+        v = np.ascontiguousarray(self.vertices, dtype=np.float32)
+        f = np.ascontiguousarray(self.faces, dtype=np.uint32)
+        if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
+            raise ValueError(f"mesh shapes vertices {v.shape}, faces {f.shape}; valid: (V, 3), (F, 3)")
+        _finite("mesh vertices", v)
+        if f.size and int(f.max()) >= v.shape[0]:
+            raise ValueError(f"mesh faces index vertex {int(f.max())} of {v.shape[0]}")
+        object.__setattr__(self, "vertices", v)
+        object.__setattr__(self, "faces", f)
+        if self.vertex_colors is not None:
+            vc = np.ascontiguousarray(self.vertex_colors, dtype=np.uint8)
+            if vc.shape != (v.shape[0], 4):
+                raise ValueError(f"vertex_colors shape {vc.shape}; valid: ({v.shape[0]}, 4)")
+            object.__setattr__(self, "vertex_colors", vc)
+        if self.color is not None:
+            object.__setattr__(self, "color", _color3("color", self.color))
+        if self.vertex_colors is None and self.color is None:
+            raise ValueError("a mesh needs vertex_colors or color")
+        o = float(self.opacity)
+        if not (0.0 <= o <= 1.0):
+            raise ValueError(f"opacity = {self.opacity!r} is out of range; valid range: [0, 1]")
+        object.__setattr__(self, "opacity", o)
+
+
+@dataclass(frozen=True)
+class LinesItem:
+    """Line segments in scene coordinates (m): points float32 (N, 2, 3) (start, end), colors uint8
+    (N, 2, 3) per endpoint, thickness in px."""
+
+    points: np.ndarray
+    colors: np.ndarray
+    thickness: float = 2.0
+
+    def __post_init__(self) -> None:
+        p = np.ascontiguousarray(self.points, dtype=np.float32)
+        if p.ndim != 3 or p.shape[1:] != (2, 3):
+            raise ValueError(f"line points shape {p.shape}; valid: (N, 2, 3)")
+        _finite("line points", p)
+        c = np.asarray(self.colors)
+        c = np.ascontiguousarray(np.broadcast_to(c, p.shape), dtype=np.uint8)
+        object.__setattr__(self, "points", p)
+        object.__setattr__(self, "colors", c)
+        object.__setattr__(self, "thickness", float(self.thickness))
+
+
+@dataclass(frozen=True)
+class LabelItem:
+    """A text label at ``position`` (float (3,), scene m)."""
+
+    text: str
+    position: np.ndarray
+
+    def __post_init__(self) -> None:
+        p = np.asarray(self.position, dtype=float).reshape(3)
+        _finite(f"label {self.text!r} position", p)
+        object.__setattr__(self, "position", p)
+
+
+@dataclass(frozen=True)
+class ColorBar:
+    """Colour bar of the stress surface: image uint8 RGBA (H, W, 4) with one stripe per region
+    map (adhesion on top, sliding below), the value range [vmin, vmax] in ``unit`` (Pa) mapped
+    left → right, ticks as (value in Pa, label) and a title."""
+
+    image: np.ndarray
+    vmin: float
+    vmax: float
+    unit: str
+    ticks: list[tuple[float, str]]
+    title: str
+
+
+@dataclass(frozen=True)
+class SceneData:
+    """Everything one scene needs, keyed by scene-node name.
+
+    meshes, lines, labels : items by node name (items that would be empty are left out).
+    colorbar : of the stress surface, or None.  legend : (label, "#rrggbb") pairs.
+    info : the factors actually used (height_scale Pa → m, magnification, force_scale m/N,
+        moment_scale rad/(N·m), moment_sense, …) for the GUI to display.
+    """
+
+    meshes: dict[str, MeshItem] = field(default_factory=dict)
+    lines: dict[str, LinesItem] = field(default_factory=dict)
+    labels: dict[str, LabelItem] = field(default_factory=dict)
+    colorbar: ColorBar | None = None
+    legend: list[tuple[str, str]] = field(default_factory=list)
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------- coordinates
+def book_to_scene(x: object, y: object, z: object = 0.0) -> np.ndarray:
+    """Book (x fwd, y right, z down) → scene (X, Y, Z) = (x, −y, −z), stacked on the last axis."""
+    x, y, z = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, z)))
+    return np.stack([x, -y, -z], axis=-1)
+
+
+def _rgb_hex(rgb: object) -> str:
+    return colors.rgb_to_hex(tuple(int(v) for v in rgb))  # type: ignore[union-attr]
+
+
+# ---------------------------------------------------------------------- scale factors
+def reference_stress(params: TyreParams) -> float:
+    """μqz* (Pa), or qz* for μ = ∞ (no friction bound: the pressure scale stands in)."""
+    return params.mu * params.qz_star if math.isfinite(params.mu) else params.qz_star
+
+
+def auto_height_scale(params: TyreParams, opts: DisplayOptions) -> float:
+    """Height scale (m per Pa) mapping the reference stress to 0.6 a.
+
+    The reference is μqz*·1.5 when the bound is shown (μ finite), μqz* otherwise; for μ = ∞ it
+    is qz*. With the pressure surface shown it is at least qz*.
+    """
+    ref = reference_stress(params)
+    if opts.show_bound and math.isfinite(params.mu):
+        ref *= 1.5
+    if opts.show_pressure:
+        ref = max(ref, params.qz_star)
+    return HEIGHT_TARGET_FRAC * params.a / ref
+
+
+def auto_magnification(result: SteadyResult) -> float:
+    """Bristle magnification m drawing the largest deflection |u| as 0.25 a (1 if all u = 0)."""
+    f = _single_fields(result)
+    umax = float(np.max(np.hypot(f.ux, f.uy)))
+    if not math.isfinite(umax):
+        raise ValueError("bristle deflections are not finite")
+    return BRISTLE_TARGET_FRAC * result.params.a / umax if umax > 0.0 else 1.0
+
+
+def force_reference(params: TyreParams) -> float:
+    """μFz (N), Fz for μ = ∞."""
+    return params.mu * params.Fz if math.isfinite(params.mu) else params.Fz
+
+
+# ---------------------------------------------------------------------- patch geometry
+def _single_fields(result: SteadyResult):  # noqa: ANN202
+    f = result.fields
+    if f is None or result.grid is None:
+        raise ValueError("result has no fields: solve a single operating point with fields=True")
+    if np.ndim(f.qx) != 2:
+        raise ValueError(
+            f"result fields have shape {np.shape(f.qx)}; valid: one operating point (n_eta, n_xi+1)"
+        )
+    return f
+
+
+@dataclass(frozen=True)
+class _Padded:
+    """The node grid with one row added at η = −b and one at η = +b (book coordinates)."""
+
+    x: np.ndarray  # (R + 2, N)
+    y: np.ndarray
+    src: np.ndarray  # source row of each padded row
+    zero: np.ndarray  # rows whose values are forced to 0 (ellipse tips)
+
+    def values(self, v: np.ndarray) -> np.ndarray:
+        out = np.asarray(v, dtype=float)[self.src].copy()
+        out[self.zero] = 0.0
+        return out
+
+    def mask(self, m: np.ndarray) -> np.ndarray:
+        return np.asarray(m, dtype=bool)[self.src]
+
+
+def _padded(result: SteadyResult) -> _Padded:
+    f = _single_fields(result)
+    p = result.params
+    x = np.asarray(f.x, dtype=float)
+    y = np.asarray(f.y, dtype=float)
+    n_rows, n = x.shape
+    src = np.concatenate([[0], np.arange(n_rows), [n_rows - 1]])
+    xp = x[src].copy()
+    yp = y[src].copy()
+    yp[0] = -p.b
+    yp[-1] = p.b
+    zero = np.zeros(n_rows + 2, dtype=bool)
+    if p.shape == "elliptical" and not p.thin:
+        xp[0] = 0.0
+        xp[-1] = 0.0
+        zero[[0, -1]] = True
+    return _Padded(xp, yp, src, zero)
+
+
+def _grid_faces(n_rows: int, n: int) -> np.ndarray:
+    """Two triangles per cell of an (n_rows, n) vertex grid, wound so normals point to scene +Z
+    (rows ascending in book y = descending scene Y, columns descending in x)."""
+    r, i = np.meshgrid(np.arange(n_rows - 1), np.arange(n - 1), indexing="ij")
+    v00 = (r * n + i).ravel()
+    v01 = v00 + 1
+    v10 = v00 + n
+    v11 = v10 + 1
+    return np.concatenate([np.stack([v00, v01, v10], 1), np.stack([v01, v11, v10], 1)]).astype(np.uint32)
+
+
+def _surface_mesh(pad: _Padded, heights: np.ndarray, **kw: Any) -> MeshItem:
+    verts = book_to_scene(pad.x, pad.y, 0.0).reshape(-1, 3)
+    verts[:, 2] = heights.ravel()
+    if kw.get("vertex_colors") is not None:
+        kw["vertex_colors"] = np.asarray(kw["vertex_colors"]).reshape(-1, 4)
+    return MeshItem(verts, _grid_faces(*pad.x.shape), **kw)
+
+
+def _height_at(pad: _Padded, heights: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Surface height at book points (x, y): linear in x along the padded rows, then in y."""
+    rows_y = pad.y[:, 0]
+    out = np.empty(len(x))
+    for k, (xk, yk) in enumerate(zip(x, y)):
+        j = int(np.clip(np.searchsorted(rows_y, yk), 1, len(rows_y) - 1))
+        hs = []
+        for r in (j - 1, j):
+            xr, hr = pad.x[r][::-1], heights[r][::-1]  # ascending x
+            hs.append(float(np.interp(xk, xr, hr)))
+        y0, y1 = rows_y[j - 1], rows_y[j]
+        w = 0.0 if y1 == y0 else float(np.clip((yk - y0) / (y1 - y0), 0.0, 1.0))
+        out[k] = (1.0 - w) * hs[0] + w * hs[1]
+    return out
+
+
+def _polyline_segments(pts: np.ndarray) -> np.ndarray:
+    """(N, 3) polyline → (N − 1, 2, 3) segments."""
+    return np.stack([pts[:-1], pts[1:]], axis=1)
+
+
+def _arrow(tail: np.ndarray, tip: np.ndarray, head: float, angle: float = math.radians(28)) -> np.ndarray:
+    """Shaft plus two barbs in the horizontal plane, (3, 2, 3)."""
+    d = tip - tail
+    L = float(np.hypot(d[0], d[1]))
+    u = d / L if L > 0 else np.array([1.0, 0.0, 0.0])
+    segs = [np.stack([tail, tip])]
+    for s in (1.0, -1.0):
+        ca, sa = math.cos(angle), s * math.sin(angle)
+        back = np.array([-(u[0] * ca - u[1] * sa), -(u[0] * sa + u[1] * ca), 0.0])
+        segs.append(np.stack([tip, tip + head * back]))
+    return np.stack(segs)
+
+
+def _fmt(v: float, unit: str, ref: float = 0.0) -> str:
+    """4 significant figures (no decimals from 1000 up); |v| <= 1e-9 ref shown as 0."""
+    v = float(v)
+    if abs(v) <= 1e-9 * ref:
+        v = 0.0
+    s = f"{v:.0f}" if abs(v) >= 1000 else f"{v:.4g}"
+    if s in ("-0", "-0.0"):
+        s = "0"
+    return f"{s} {unit}"
+
+
+def _colorbar(quantity: str, signed: bool, vmin: float, vmax: float) -> ColorBar:
+    maps = ("adhesion_signed", "sliding_signed") if signed else ("adhesion", "sliding")
+    ticks = colors.nice_ticks(vmin, vmax, 7 if signed else 5)
+    unit = colors.stress_unit(max(abs(t) for t in ticks)) if ticks else "Pa"
+    title = f"{QUANTITY_TITLES[quantity]} (top: adhesion, bottom: sliding)"
+    if signed:
+        title += "; sign = height (below the road: negative)"
+    return ColorBar(
+        image=colors.colorbar_image(maps, 256, 24),
+        vmin=float(vmin),
+        vmax=float(vmax),
+        unit="Pa",
+        ticks=[(float(t), colors.format_stress(t, unit)) for t in ticks],
+        title=title,
+    )
+
+
+# ---------------------------------------------------------------------- the patch scene
+def build_patch_scene(result: SteadyResult, opts: DisplayOptions | None = None) -> SceneData:
+    """The operating-point scene of one :class:`SteadyResult` (single point, with fields).
+
+    Nodes: "/patch/surface", "/patch/bound", "/patch/pressure", "/patch/bristles",
+    "/patch/edges/{sliding,adhesion,leading,trailing}", "/patch/force", "/patch/moment",
+    "/patch/labels/force", "/patch/labels/moment"; absent when empty or switched off.
+
+    The surfaces live on the node grid padded with a row at η = −b and one at η = +b (rectangle
+    and thin tyre: copies of the nearest row, so the thin tyre's single row is extruded across
+    the width; ellipse: rows collapsed to x = 0 with zero values), so they reach the outline:
+    (n_eta + 2)(n_xi + 1) vertices and 2(n_eta + 1) n_xi triangles, vertex index
+    row·(n_xi + 1) + node with rows ascending in book y.
+
+    Colours: the surface by :func:`~patchviz.viz.colors.region_colors` over [0, μqz*] (qt) or
+    [−μqz*, μqz*] (qx, qy); for μ = ∞ over the field's own max |value|. Edges are drawn on the
+    stress surface (lifted 0.003 a); an edge that is a single point (one grid row, e.g. the
+    thin tyre) becomes a segment across that row's strip. Bristles lie 0.003 a above the road
+    plane (Z = 0 is the road surface level; the road plane itself is at −0.004 a). The force
+    arrow (μFz ↦ 1.2 a; Fz for μ = ∞) and the Mz arc (radius 0.3 a, extent
+    3π|Mz|/(μFz a) rad capped at 1.8π, centred on the forward direction) lie just above the
+    road at O; see the module docstring for the sense.
+    """
+    opts = DisplayOptions() if opts is None else opts
+    f = _single_fields(result)
+    p = result.params
+    a = p.a
+    lift = LIFT_FRAC * a
+    finite_mu = math.isfinite(p.mu)
+    for name in ("x", "y", "qx", "qy", "qz", "ux", "uy"):
+        _finite(f"fields.{name}", np.asarray(getattr(f, name), dtype=float))
+
+    hs = opts.height_scale if opts.height_scale is not None else auto_height_scale(p, opts)
+    mag = opts.bristle_magnification if opts.bristle_magnification is not None else auto_magnification(result)
+    q = {"qt": f.qt, "qx": f.qx, "qy": f.qy}[opts.quantity]
+    q = np.asarray(q, dtype=float)
+    adh = np.asarray(f.adhesion, dtype=bool)
+    signed = opts.signed
+
+    pad = _padded(result)
+    vals = pad.values(q)
+    heights = vals * hs
+    ref = reference_stress(p) if finite_mu else float(np.max(np.abs(q)))
+    if not ref > 0:
+        ref = p.qz_star
+    vmin, vmax = (-ref, ref) if signed else (0.0, ref)
+
+    meshes: dict[str, MeshItem] = {}
+    lines: dict[str, LinesItem] = {}
+    labels: dict[str, LabelItem] = {}
+    legend: list[tuple[str, str]] = [
+        ("adhesion", _rgb_hex(colors.cmap("adhesion", 0.7))),
+        ("sliding", _rgb_hex(colors.cmap("sliding", 0.7))),
+    ]
+
+    vc = colors.region_colors(vals, pad.mask(adh), vmin, vmax, signed=signed)
+    meshes["/patch/surface"] = _surface_mesh(pad, heights, vertex_colors=vc, opacity=opts.surface_opacity)
+
+    qz = np.asarray(f.qz, dtype=float)
+    if opts.show_bound and finite_mu:
+        meshes["/patch/bound"] = _surface_mesh(
+            pad, pad.values(p.mu * qz) * hs, color=colors.BOUND, opacity=BOUND_OPACITY
+        )
+        legend.append(("friction bound μqz", colors.BOUND_HEX))
+    if opts.show_pressure:
+        meshes["/patch/pressure"] = _surface_mesh(
+            pad, pad.values(qz) * hs, color=colors.PRESSURE, opacity=PRESSURE_OPACITY
+        )
+        legend.append(("pressure qz", colors.PRESSURE_HEX))
+
+    # bristles
+    if opts.show_bristles:
+        s = opts.bristle_stride
+        sl = (slice(None, None, s), slice(None, None, s))
+        x, y = np.asarray(f.x)[sl].ravel(), np.asarray(f.y)[sl].ravel()
+        ux, uy = np.asarray(f.ux)[sl].ravel(), np.asarray(f.uy)[sl].ravel()
+        root = book_to_scene(x, y, -lift)
+        tip = book_to_scene(x + mag * ux, y + mag * uy, -lift)
+        adh_s = adh[sl].ravel()[:, None]
+        col = np.where(adh_s, np.array(colors.ADHESION_EDGE), np.array(colors.SLIDING_EDGE))
+        if root.shape[0]:
+            lines["/patch/bristles"] = LinesItem(
+                np.stack([root, tip], axis=1), np.repeat(col[:, None, :], 2, axis=1), BRISTLE_THICKNESS
+            )
+
+    # edges
+    if opts.show_edges:
+        grid = result.grid
+        edge_cols = {
+            "sliding": (colors.SLIDING_EDGE, colors.SLIDING_EDGE_HEX, "sliding edge"),
+            "adhesion": (colors.ADHESION_EDGE, colors.ADHESION_EDGE_HEX, "adhesion edge"),
+            "leading": (colors.LEADING_EDGE, colors.LEADING_EDGE_HEX, "leading edge"),
+            "trailing": (colors.TRAILING_EDGE, colors.TRAILING_EDGE_HEX, "trailing edge"),
+        }
+        segs: dict[str, list[np.ndarray]] = {k: [] for k in edge_cols}
+        for e in result.edges:
+            if e.kind not in segs:
+                continue
+            pts = np.asarray(e.points, dtype=float).reshape(-1, 2)
+            if pts.shape[0] == 0:
+                continue
+            if pts.shape[0] == 1:  # one row: a segment across its strip
+                j = int(np.argmin(np.abs(grid.eta - pts[0, 1])))
+                w = 0.5 * float(grid.width[j])
+                pts = np.array([[pts[0, 0], pts[0, 1] - w], [pts[0, 0], pts[0, 1] + w]])
+            _finite(f"{e.kind} edge points", pts)
+            z = _height_at(pad, heights, pts[:, 0], pts[:, 1]) + lift
+            sc = book_to_scene(pts[:, 0], pts[:, 1], 0.0)
+            sc[:, 2] = z
+            segs[e.kind].append(_polyline_segments(sc))
+        for kind, lst in segs.items():
+            if lst:
+                arr = np.concatenate(lst)
+                lines[f"/patch/edges/{kind}"] = LinesItem(
+                    arr, np.array(edge_cols[kind][0], dtype=np.uint8), EDGE_THICKNESS
+                )
+                legend.append((edge_cols[kind][2], edge_cols[kind][1]))
+
+    # force and moment at O
+    Fx, Fy, Mz = float(result.Fx), float(result.Fy), float(result.Mz)
+    Fref = force_reference(p)
+    force_scale = FORCE_TARGET_FRAC * a / Fref
+    moment_scale = MOMENT_GAIN / (Fref * a)
+    has_moment = abs(Mz) > 1e-6 * Fref * a
+    sense = ("clockwise" if Mz > 0 else "counterclockwise") if has_moment else "none"
+    if opts.show_vectors:
+        zv = lift
+        o = np.array([0.0, 0.0, zv])
+        tip = book_to_scene(Fx * force_scale, Fy * force_scale, -zv)
+        L = float(math.hypot(Fx, Fy) * force_scale)
+        if L > 1e-6 * a:
+            head = min(0.3 * L, 0.12 * a)
+            lines["/patch/force"] = LinesItem(
+                _arrow(o, tip, head), np.array(colors.FORCE, np.uint8), VECTOR_THICKNESS
+            )
+            u = (tip - o) / L
+            text = f"Ft = {_fmt(math.hypot(Fx, Fy), 'N', Fref)} "
+            text += f"(Fx = {_fmt(Fx, 'N', Fref)}, Fy = {_fmt(Fy, 'N', Fref)})"
+            labels["/patch/labels/force"] = LabelItem(text, tip + 0.1 * a * u)
+            legend.append(("force Ft", colors.FORCE_HEX))
+        ext = min(moment_scale * abs(Mz), MOMENT_MAX_EXTENT)
+        if has_moment:
+            sg = 1.0 if Mz > 0 else -1.0  # +: clockwise seen from above = decreasing scene angle
+            r = MOMENT_RADIUS_FRAC * a
+            nseg = max(8, int(math.ceil(ext / (math.pi / 32))))
+            th = np.linspace(sg * ext / 2, -sg * ext / 2, nseg + 1)
+            arc = np.stack([r * np.cos(th), r * np.sin(th), np.full_like(th, zv)], axis=1)
+            end = arc[-1]
+            tang = np.array([sg * math.sin(th[-1]), -sg * math.cos(th[-1]), 0.0])
+            head = 0.1 * a
+            barbs = _arrow(end - tang * head, end, head)[1:]
+            lines["/patch/moment"] = LinesItem(
+                np.concatenate([_polyline_segments(arc), barbs]),
+                np.array(colors.MOMENT, np.uint8),
+                VECTOR_THICKNESS,
+            )
+            mid = arc[len(arc) // 2]
+            labels["/patch/labels/moment"] = LabelItem(
+                f"Mz = {_fmt(Mz, 'N·m', Fref * a)}", np.array([mid[0] * 1.45, mid[1] * 1.45, zv])
+            )
+            legend.append(("moment Mz", colors.MOMENT_HEX))
+
+    info = {
+        "quantity": opts.quantity,
+        "height_scale": float(hs),
+        "magnification": float(mag),
+        "force_scale": float(force_scale),
+        "moment_scale": float(moment_scale),
+        "moment_sense": sense,
+        "vmin": float(vmin),
+        "vmax": float(vmax),
+        "value_max": float(np.max(np.abs(q))),
+        "max_deflection": float(np.max(np.hypot(f.ux, f.uy))),
+    }
+    return SceneData(meshes, lines, labels, _colorbar(opts.quantity, signed, vmin, vmax), legend, info)
+
+
+# ---------------------------------------------------------------------- the static scene
+def _outline(params: TyreParams, n: int = 96) -> np.ndarray:
+    """Closed patch outline in book (x, y), (M, 2), first point repeated at the end."""
+    a, b = params.a, params.b
+    if params.shape == "rectangular" or params.thin:
+        pts = np.array([[a, -b], [a, b], [-a, b], [-a, -b]])
+    else:
+        t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+        pts = np.column_stack([a * np.cos(t), b * np.sin(t)])
+    return np.vstack([pts, pts[:1]])
+
+
+def scale_bar_length(a: float) -> tuple[float, float]:
+    """(length, tick) of the scale bar, m: the largest 1, 2, 5 × 10^k not above a; ticks at
+    length/5 (length/4 for a 2 × 10^k bar): 0.05 m with 0.01 m ticks for a = 0.075 m."""
+    k = math.floor(math.log10(a))
+    best = 10.0**k
+    for m in (1.0, 2.0, 5.0):
+        if m * 10.0**k <= a * (1 + 1e-12):
+            best = m * 10.0**k
+    mant = round(best / 10.0 ** math.floor(math.log10(best) + 1e-12))
+    tick = best / 4.0 if mant == 2 else best / 5.0
+    return float(f"{best:.12g}"), float(f"{tick:.12g}")
+
+
+def build_static_scene(params: TyreParams, opts: DisplayOptions | None = None) -> SceneData:
+    """The scene parts that depend on the tyre only.
+
+    "/road/plane": a light-grey square of half-side 1.5 max(a, b) at Z = −0.004 a (opacity 0.6
+    for the signed quantities so the part of a surface below the road shows, 1 otherwise);
+    "/road/outline": the patch outline at Z = −0.002 a; "/road/axes": the book's x (forward,
+    vermillion), y (right, green) and z (down, blue) as short arrows (length 0.4 a) from a
+    point 0.4 a above the road at the rear-left corner, so the z arrow ends on the road;
+    labels "/road/labels/x", "/road/labels/y", "/road/labels/z"; "/road/scale": a scale bar on
+    the right of the patch (:func:`scale_bar_length`) with "/road/labels/scale".
+    """
+    opts = DisplayOptions() if opts is None else opts
+    a, b = params.a, params.b
+    h = 1.5 * max(a, b)
+    zr = -ROAD_Z_FRAC * a
+    verts = np.array([[h, h, zr], [h, -h, zr], [-h, -h, zr], [-h, h, zr]])
+    # scene corners: (+X,+Y), (+X,−Y), (−X,−Y), (−X,+Y); normals +Z
+    faces = np.array([[0, 3, 1], [1, 3, 2]])
+    meshes = {
+        "/road/plane": MeshItem(
+            verts, faces, color=colors.ROAD, opacity=0.6 if opts.signed else 1.0, double_sided=True
+        )
+    }
+    lines: dict[str, LinesItem] = {}
+    labels: dict[str, LabelItem] = {}
+
+    out = book_to_scene(*_outline(params).T, 0.5 * ROAD_Z_FRAC * a)
+    lines["/road/outline"] = LinesItem(
+        _polyline_segments(out), np.array(colors.OUTLINE, np.uint8), OUTLINE_THICKNESS
+    )
+
+    # axes triad
+    La = 0.4 * a
+    origin_book = np.array([-0.8 * h, -0.8 * h, -La])  # rear-left, La above the road
+    segs, cols = [], []
+    for axis, col, name in ((0, colors.AXIS_X, "x"), (1, colors.AXIS_Y, "y"), (2, colors.AXIS_Z, "z")):
+        tip_book = origin_book.copy()
+        tip_book[axis] += La
+        o_s, t_s = book_to_scene(*origin_book), book_to_scene(*tip_book)
+        if axis == 2:
+            t_s[2] += 1e-4 * a  # end just on the road
+            d = t_s - o_s
+            side = np.array([0.12 * a, 0.0, 0.0])
+            barbs = [np.stack([t_s, t_s - 0.3 * d + sd]) for sd in (side, -side)]
+            arr = np.stack([np.stack([o_s, t_s]), *barbs])
+        else:
+            arr = _arrow(o_s, t_s, 0.12 * a)
+        segs.append(arr)
+        cols.append(np.broadcast_to(np.array(col, np.uint8), arr.shape))
+        offset = (t_s - o_s) / La * 0.12 * a
+        if axis == 2:
+            offset = np.array([0.0, 0.1 * a, 0.0])
+        labels[f"/road/labels/{name}"] = LabelItem(name, t_s + offset)
+    lines["/road/axes"] = LinesItem(np.concatenate(segs), np.concatenate(cols), AXES_THICKNESS)
+
+    # scale bar on the right side (book +y), centred in x
+    L, tick = scale_bar_length(a)
+    yb = b + 0.5 * (h - b)
+    zs = 0.5 * ROAD_Z_FRAC * a
+    bar = [np.stack([book_to_scene(-L / 2, yb, -zs), book_to_scene(L / 2, yb, -zs)])]
+    nt = int(round(L / tick))
+    for k in range(nt + 1):
+        xk = -L / 2 + k * tick
+        tl = (0.08 if k in (0, nt) else 0.04) * a
+        bar.append(np.stack([book_to_scene(xk, yb - tl, -zs), book_to_scene(xk, yb + tl, -zs)]))
+    lines["/road/scale"] = LinesItem(np.stack(bar), np.array(colors.SCALE_BAR, np.uint8), SCALE_THICKNESS)
+    labels["/road/labels/scale"] = LabelItem(f"{L:g} m", book_to_scene(0.0, yb + 0.2 * a, -zs))
+
+    legend = [
+        ("x (forward)", colors.AXIS_X_HEX),
+        ("y (right)", colors.AXIS_Y_HEX),
+        ("z (down)", colors.AXIS_Z_HEX),
+        ("patch outline", colors.OUTLINE_HEX),
+    ]
+    info = {
+        "road_z": float(zr),
+        "plane_half_size": float(h),
+        "scale_length": L,
+        "scale_tick": tick,
+        "axes_length": float(La),
+    }
+    return SceneData(meshes, lines, labels, None, legend, info)
+
+
+# ---------------------------------------------------------------------- export
+def scene_to_trimesh(scene: SceneData) -> trimesh.Scene:
+    """A :class:`trimesh.Scene` of ``scene`` (for the GLB export), node and geometry names equal
+    to the scene-node names.
+
+    Meshes become :class:`trimesh.Trimesh` (``process=False``: vertices and faces kept as they
+    are) with per-vertex RGBA colours: the vertex colours, or ``color`` repeated, with alpha
+    multiplied by the opacity; ``double_sided`` is kept in ``geometry.metadata``. Lines become
+    :class:`trimesh.path.Path3D` with one Line entity per segment, coloured by the segment's
+    start colour (glTF LINES keep per-vertex colours; the pixel thickness is not representable
+    and is stored in ``metadata["thickness_px"]``). Labels, the legend and ``info`` go into
+    ``scene.metadata`` (labels as {name: {"text", "position"}}).
+    """
+    import trimesh
+
+    ts = trimesh.Scene()
+    for name, m in scene.meshes.items():
+        if m.vertex_colors is not None:
+            vc = m.vertex_colors.copy()
+        else:
+            vc = np.empty((len(m.vertices), 4), dtype=np.uint8)
+            vc[:, :3] = m.color
+            vc[:, 3] = 255
+        vc[:, 3] = np.rint(vc[:, 3].astype(float) * m.opacity).astype(np.uint8)
+        tm = trimesh.Trimesh(
+            vertices=m.vertices.astype(np.float64),
+            faces=m.faces.astype(np.int64),
+            vertex_colors=vc,
+            process=False,
+        )
+        tm.metadata["double_sided"] = bool(m.double_sided)
+        tm.metadata["name"] = name
+        ts.add_geometry(tm, geom_name=name, node_name=name)
+    for name, ln in scene.lines.items():
+        n = len(ln.points)
+        if n == 0:
+            continue
+        verts = ln.points.reshape(-1, 3).astype(np.float64)
+        ents = [trimesh.path.entities.Line(np.array([2 * k, 2 * k + 1])) for k in range(n)]
+        path = trimesh.path.Path3D(entities=ents, vertices=verts, process=False)
+        col = np.empty((n, 4), dtype=np.uint8)
+        col[:, :3] = ln.colors[:, 0, :]
+        col[:, 3] = 255
+        path.colors = col
+        path.metadata["thickness_px"] = float(ln.thickness)
+        path.metadata["name"] = name
+        ts.add_geometry(path, geom_name=name, node_name=name)
+    ts.metadata["labels"] = {
+        k: {"text": v.text, "position": v.position.tolist()} for k, v in scene.labels.items()
+    }
+    ts.metadata["legend"] = [list(x) for x in scene.legend]
+    ts.metadata["info"] = dict(scene.info)
+    return ts
