@@ -54,18 +54,19 @@ def test_controls_plots_and_scene_exist(app):
     c, session = connect(app)
     try:
         labels = {g.label for g in c.gui_components() if g.label}
-        for lab in (
-            "Slip definition", "σx longitudinal (-)", "σy lateral (-)", "κx longitudinal (-)", "α slip angle (deg)",
-            "ϕ spin (1/m)", "γ camber (deg)", "ϕψ turn spin (1/m)", "μ friction (-)", "Fz load (N)", "Shape",
-            "a half-length (m)", "b half-width (m)", "Cσ slip stiffness (N)", "k tread stiffness (N/m³)",
-            "ky/kx anisotropy (-)", "Method", "grid n_ξ (cells per row)", "grid n_η (rows)", "Surface",
-            "Friction bound μqz", "Pressure qz", "Bristles (root → tip)", "Edges", "Reset", "Preset", "Save preset",
-        ):  # fmt: skip
+        expected = (
+            "Slip definition|σx longitudinal (-)|σy lateral (-)|κx longitudinal (-)|α slip angle (deg)|"
+            "ϕ spin (1/m)|γ camber (deg)|ϕψ turn spin (1/m)|μ friction (-)|Fz load (N)|Shape|"
+            "a half-length (m)|b half-width (m)|Cσ slip stiffness (N)|k tread stiffness (N/m³)|"
+            "ky/kx anisotropy (-)|Method|grid n_ξ (cells per row)|grid n_η (rows)|Surface|"
+            "Friction bound μqz|Pressure qz|Bristles (root → tip)|Edges|Reset|Preset|Save preset"
+        ).split("|")
+        for lab in expected:
             assert lab in labels, lab
         assert len(c.uplots()) >= 7
         names = set(c.scene_names())
-        for n in ("/patch/surface", "/patch/bound", "/patch/bristles", "/patch/edges/sliding",
-                  "/patch/edges/leading", "/patch/force", "/road/plane", "/road/outline", "/road/axes"):  # fmt: skip
+        nodes = "surface bound bristles edges/sliding edges/leading force".split()
+        for n in [f"/patch/{x}" for x in nodes] + ["/road/plane", "/road/outline", "/road/axes"]:
             assert n in names, n
         html = readout(c)
         assert "2111 N" in html and "closed form" in html
