@@ -120,8 +120,10 @@ class ClientSession:
 
     def _set_camera(self) -> None:
         a = self.scenario.tyre.a
-        self.client.camera.position = (-2.0 * a, -2.4 * a, 1.9 * a)
-        self.client.camera.look_at = (0.0, 0.0, 0.15 * a)
+        # from the right of the tyre (book +y), a little behind and above: the direction of
+        # motion x runs to the right of the screen
+        self.client.camera.position = (-0.9 * a, -2.6 * a, 2.1 * a)
+        self.client.camera.look_at = (0.0, 0.0, 0.1 * a)
 
     # ------------------------------------------------------------------ GUI
     def _build_gui(self) -> None:
