@@ -21,6 +21,14 @@ from .session import ClientSession
 log = logging.getLogger(__name__)
 
 
+def _warm_up() -> None:
+    """Load the compiled march once (from numba's cache) so the first client does not wait."""
+    from ..core import table_6_1
+    from ..core.steady import solve_numerical
+
+    solve_numerical(table_6_1(), 0.05, 0.1, 1.0, n_xi=4, n_eta=2, fields=True)
+
+
 class ExplorerServer:
     """A running explorer. ``port=0`` picks a free port (see :attr:`port`)."""
 
@@ -32,6 +40,7 @@ class ExplorerServer:
         preset_dirs: tuple[Path, ...] = (),
     ):
         self.scenario = scenario if scenario is not None else default_scenario()
+        _warm_up()
         self.preset_dirs = tuple(Path(p) for p in preset_dirs)
         self.server = viser.ViserServer(host=host, port=port, label="patchviz", verbose=False)
         self.server.scene.set_up_direction("+z")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import html
+import json
 import logging
 import math
 import threading
@@ -52,6 +53,8 @@ PLOT_GRID_INTERACTIVE = (30, 8)
 PLOT_GRID_REST = (60, 16)
 PLOT_INTERVAL = 0.1  # s: plots refresh at most ~10 times a second while a slider moves
 PLOT_N = 81
+TRANSLATIONAL_KEYS = frozenset({"sigma_x", "sigma_y", "kappa_x", "kappa_y", "alpha", "alpha_deg"})
+SPIN_KEYS = frozenset({"phi", "phi_gamma", "phi_psi"})
 EQUATION_DIR = Path(__file__).resolve().parents[1] / "static" / "equations"
 
 
@@ -98,8 +101,11 @@ class ClientSession:
         self._last_plot_time = 0.0
         self._last_static_key: Any = None
         self._last_equations: Any = None
+        self._last_colorbar: Any = None
+        self._last_legend: Any = None
         self._nodes: dict[str, tuple[Any, str, Any]] = {}
         self._plots: dict[str, Any] = {}
+        self._sweep_cache: dict[str, tuple[Any, Any]] = {}
         self._presets: list[PresetEntry] = []
         self.renders = 0
         self.last_result: Any = None
@@ -116,6 +122,7 @@ class ClientSession:
         self.worker.stop()
         self._nodes.clear()
         self._plots.clear()
+        self._sweep_cache.clear()
         self.h = {}
 
     def _set_camera(self) -> None:
@@ -558,37 +565,56 @@ class ClientSession:
         for name, ln in scene.lines.items():
             seen.add(name)
             old = self._nodes.get(name)
+            if old is not None and old[1] == "lines":  # update in place: no new handle
+                handle = old[0]
+                handle.points = ln.points
+                handle.colors = ln.colors
+                if old[2] != ln.thickness:
+                    handle.thickness = ln.thickness
+                self._nodes[name] = (handle, "lines", ln.thickness)
+                continue
             if old is not None:
                 old[0].remove()
             handle = api_.add_line_segments(
                 name, ln.points, ln.colors, thickness=ln.thickness, thickness_units="screen"
             )
-            self._nodes[name] = (handle, "lines", None)
+            self._nodes[name] = (handle, "lines", ln.thickness)
         for name, lb in scene.labels.items():
             seen.add(name)
             old = self._nodes.get(name)
-            if old is not None and old[1] == "label" and old[2] == lb.text:
-                old[0].position = tuple(float(c) for c in lb.position)
+            pos = tuple(float(c) for c in lb.position)
+            if old is not None and old[1] == "label":
+                if old[2] != lb.text:
+                    old[0].text = lb.text
+                old[0].position = pos
+                self._nodes[name] = (old[0], "label", lb.text)
                 continue
             if old is not None:
                 old[0].remove()
-            handle = api_.add_label(name, lb.text, position=tuple(float(c) for c in lb.position))
+            handle = api_.add_label(name, lb.text, position=pos)
             self._nodes[name] = (handle, "label", lb.text)
         for name in [n for n in self._nodes if n.startswith(prefix) and n not in seen]:
             self._nodes.pop(name)[0].remove()
 
     def _write_legend(self, scene: SceneData) -> None:
         items = "".join(
-            f'<span style="display:inline-block;width:0.9em;height:0.9em;background:{html.escape(c)};'
-            f'margin:0 0.3em 0 0.8em;vertical-align:middle;border-radius:2px"></span>{html.escape(t)}'
+            f'<span style="white-space:nowrap;margin-right:0.8em"><span style="display:inline-block;'
+            f"width:0.9em;height:0.9em;background:{html.escape(c)};margin-right:0.3em;"
+            f'vertical-align:middle;border-radius:2px"></span>{html.escape(t)}</span> '
             for t, c in scene.legend
         )
-        self._legend.content = f'<div style="font-size:0.85em;line-height:1.8">{items}</div>'
+        legend = f'<div style="font-size:0.85em;line-height:1.8">{items}</div>'
+        if legend != self._last_legend:
+            self._legend.content = legend
+            self._last_legend = legend
         cb = scene.colorbar
         if cb is not None:
-            self._colorbar.image = cb.image
             ticks = " · ".join(lbl for _, lbl in cb.ticks)
-            self._colorbar_ticks.content = f"**{cb.title}** ({cb.unit}): {ticks}"
+            key = (cb.image.shape, hash(cb.image.tobytes()), cb.title, cb.unit, ticks)
+            if key != self._last_colorbar:  # re-encode the PNG only when it changes
+                self._colorbar.image = cb.image
+                self._colorbar_ticks.content = f"**{cb.title}** ({cb.unit}): {ticks}"
+                self._last_colorbar = key
         info = scene.info
         parts = []
         if "magnification" in info:
@@ -617,21 +643,50 @@ class ClientSession:
         ref_lat = _others(lat, (0.05, 0.1, 0.2) if pdef == "theoretical" else (3.0, 6.0, 12.0))
         ref_lon = _others(lon, (0.0, 0.1, 0.2))
         out: dict[str, Any] = {}
-        fc = sweeps.friction_circle(pscn, lateral=(lat, *ref_lat), definition=pdef, n=PLOT_N)
+        lats, lons = (lat, *ref_lat), (lon, *ref_lon)
+        fc = self._sweep_cached(
+            "fc", pscn, TRANSLATIONAL_KEYS, (pdef, lats),
+            lambda: sweeps.friction_circle(pscn, lateral=lats, definition=pdef, n=PLOT_N),
+        )  # fmt: skip
         out["friction_circle"] = make_plot_data(fc, marker=(Fx, Fy))
-        fy, mz, gough = sweeps.lateral_curves(pscn, longitudinal=(lon, *ref_lon), definition=pdef, n=PLOT_N)
+        fy, mz, gough = self._sweep_cached(
+            "lat", pscn, TRANSLATIONAL_KEYS, (pdef, lons),
+            lambda: sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=PLOT_N),
+        )  # fmt: skip
         out["lateral_Fy"] = make_plot_data(fy, marker=(lat_marker, Fy))
         out["lateral_Mz"] = make_plot_data(mz, marker=(lat_marker, Mz))
         out["gough"] = make_plot_data(gough, marker=(Fy, Mz))
-        fx = sweeps.longitudinal_curves(pscn, lateral=(lat, *ref_lat[:2]), definition=pdef, n=PLOT_N)
+        fx = self._sweep_cached(
+            "lon", pscn, TRANSLATIONAL_KEYS, (pdef, lats[:3]),
+            lambda: sweeps.longitudinal_curves(pscn, lateral=lats[:3], definition=pdef, n=PLOT_N),
+        )  # fmt: skip
         out["longitudinal_Fx"] = make_plot_data(fx, marker=(lon, Fx))
         spin_active = abs(s.phi) > 0.0 or scn.tyre.thin
         if spin_active:
-            sfy, smz = sweeps.spin_curves(pscn, n=2 * PLOT_N + 1)
+            sfy, smz = self._sweep_cached(
+                "spin", pscn, SPIN_KEYS, (), lambda: sweeps.spin_curves(pscn, n=2 * PLOT_N + 1)
+            )
             key_val = vals.get("phi_psi", s.phi) if d == "geometrical" else s.phi
             out["spin_Fy"] = make_plot_data(sfy, marker=(key_val, Fy))
             out["spin_Mz"] = make_plot_data(smz, marker=(key_val, Mz))
         return out
+
+    def _sweep_cached(
+        self, name: str, scn: Scenario, swept: frozenset[str], params: tuple, compute: Any
+    ) -> Any:
+        """The curves of ``compute()``, reused while nothing they depend on has changed: the
+        scenario without its swept slip keys (whose values are in ``params``) and without meta.
+        Dragging σy then re-sweeps only the curves that depend on σy."""
+        d = scn.to_dict()
+        d.pop("meta", None)
+        d["slip"] = {k: v for k, v in d["slip"].items() if k not in swept}
+        key = (json.dumps(d, sort_keys=True, default=str), repr(params))
+        hit = self._sweep_cache.get(name)
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        value = compute()
+        self._sweep_cache[name] = (key, value)
+        return value
 
     def _write_plots(self, plots: dict[str, Any]) -> None:
         for key, handle in self._plots.items():

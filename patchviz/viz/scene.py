@@ -37,6 +37,7 @@ QUANTITY_TITLES = {"qt": "|qt|", "qx": "qx", "qy": "qy"}
 # geometry constants, as fractions of the half-length a
 ROAD_Z_FRAC = 0.004  # road plane at Z = −0.004 a
 LIFT_FRAC = 0.003  # lines drawn this far above the road / the surface
+VECTOR_LIFT_FRAC = 0.08  # force arrow and Mz arc float this far (× a) above the surfaces
 BRISTLE_TARGET_FRAC = 0.25  # auto magnification: largest deflection ↦ 0.25 a
 HEIGHT_TARGET_FRAC = 0.6  # auto height scale: reference stress ↦ 0.6 a
 FORCE_TARGET_FRAC = 1.2  # μFz ↦ 1.2 a
@@ -440,8 +441,9 @@ def build_patch_scene(result: SteadyResult, opts: DisplayOptions | None = None) 
     thin tyre) becomes a segment across that row's strip. Bristles lie 0.003 a above the road
     plane (Z = 0 is the road surface level; the road plane itself is at −0.004 a). The force
     arrow (μFz ↦ 1.2 a; Fz for μ = ∞) and the Mz arc (radius 0.3 a, extent
-    3π|Mz|/(μFz a) rad capped at 1.8π, centred on the forward direction) lie just above the
-    road at O; see the module docstring for the sense.
+    3π|Mz|/(μFz a) rad capped at 1.8π, centred on the forward direction) are drawn at O,
+    lifted above the tallest surface (by 0.08 a) so that no surface hides them; see the module
+    docstring for the sense.
     """
     opts = DisplayOptions() if opts is None else opts
     f = _single_fields(result)
@@ -546,7 +548,8 @@ def build_patch_scene(result: SteadyResult, opts: DisplayOptions | None = None) 
     has_moment = abs(Mz) > 1e-6 * Fref * a
     sense = ("clockwise" if Mz > 0 else "counterclockwise") if has_moment else "none"
     if opts.show_vectors:
-        zv = lift
+        # drawn above the tallest surface so the surfaces never hide them (O is straight below)
+        zv = max((float(m.vertices[:, 2].max()) for m in meshes.values()), default=0.0) + VECTOR_LIFT_FRAC * a
         o = np.array([0.0, 0.0, zv])
         tip = book_to_scene(Fx * force_scale, Fy * force_scale, -zv)
         L = float(math.hypot(Fx, Fy) * force_scale)
