@@ -139,7 +139,11 @@ def test_index_and_folder_agree():
     assert on_disk == set(index["images"]), "every PNG is indexed and every indexed PNG exists"
     used = {f for table in index["models"].values() for files in table.values() for f in files}
     assert used == set(index["images"]), "no image is unused"
-    assert equations.equations_dir() == DIR.resolve() or equations.equations_dir().samefile(DIR)
+    # the installed images (an editable or a regular install) are the ones in the source tree
+    installed = equations.equations_dir()
+    assert {p.name for p in installed.glob("*.png")} == on_disk
+    for name in on_disk:
+        assert (installed / name).read_bytes() == (DIR / name).read_bytes(), name
 
 
 def test_index_lists_the_equation_numbers():
