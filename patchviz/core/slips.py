@@ -810,8 +810,40 @@ def _book_or_jacobian_3x3(
     return np.concatenate([top, row], axis=-2)
 
 
+class _SpinStiffnessMixin:
+    """Shared by the theoretical and practical stiffnesses: the translational block
+    (``_C_trans``: C̃σ or C̃κ, ``_C_Mtrans``: C̃Mσ or C̃Mκ) next to the same spin block."""
+
+    C_phi: np.ndarray
+    C_Mphi: np.ndarray
+    chi_gamma: ArrayLike
+
+    @property
+    def C_phi_total(self) -> np.ndarray:
+        """C̃ϕ = ∂Ft/∂ϕ for the total spin, N·m, (..., 2, 1) (1.28a)."""
+        return _total_spin_columns(self.C_phi, self.C_Mphi, self.chi_gamma)[0]
+
+    @property
+    def C_Mphi_total(self) -> np.ndarray:
+        """C̃Mϕ = ∂Mz/∂ϕ for the total spin, N·m², (..., 1, 1) (1.28b)."""
+        return _total_spin_columns(self.C_phi, self.C_Mphi, self.chi_gamma)[1]
+
+    def matrix(self, convention: Convention = "jacobian") -> np.ndarray:
+        """3×3 matrix over (σx, σy, ϕ) of (1.48a) or (κx, κy, ϕ) of (1.48b); "jacobian" flips the
+        sign of the aligning translational row."""
+        return _book_or_jacobian_3x3(
+            self._C_trans, self.C_phi_total, self._C_Mtrans, self.C_Mphi_total, convention
+        )
+
+    def jacobian(self) -> np.ndarray:
+        """Signed Jacobian ∂(Fx, Fy, Mz)/∂(slip x, slip y, ϕγ, ϕψ), (..., 3, 4)."""
+        top = np.concatenate([self._C_trans, self.C_phi], axis=-1)
+        row = np.concatenate([-self._C_Mtrans, self.C_Mphi], axis=-1)
+        return np.concatenate([top, row], axis=-2)
+
+
 @dataclass(frozen=True)
-class TheoreticalStiffness:
+class TheoreticalStiffness(_SpinStiffnessMixin):
     """Generalised theoretical stiffnesses at (σx, σy, ϕγ, ϕψ) (1.26), (1.28).
 
     C_sigma : C̃σ = ∇σFtᵀ, N, (..., 2, 2) (1.26a).
@@ -836,26 +868,12 @@ class TheoreticalStiffness:
     chi_gamma: ArrayLike = 1.0
 
     @property
-    def C_phi_total(self) -> np.ndarray:
-        """C̃ϕ = ∂Ft/∂ϕ for the total spin, N·m, (..., 2, 1) (1.28a)."""
-        return _total_spin_columns(self.C_phi, self.C_Mphi, self.chi_gamma)[0]
+    def _C_trans(self) -> np.ndarray:
+        return self.C_sigma
 
     @property
-    def C_Mphi_total(self) -> np.ndarray:
-        """C̃Mϕ = ∂Mz/∂ϕ for the total spin, N·m², (..., 1, 1) (1.28b)."""
-        return _total_spin_columns(self.C_phi, self.C_Mphi, self.chi_gamma)[1]
-
-    def matrix(self, convention: Convention = "jacobian") -> np.ndarray:
-        """3×3 matrix over (σx, σy, ϕ) of (1.48a); "jacobian" flips the sign of the C̃Mσ row."""
-        return _book_or_jacobian_3x3(
-            self.C_sigma, self.C_phi_total, self.C_Msigma, self.C_Mphi_total, convention
-        )
-
-    def jacobian(self) -> np.ndarray:
-        """Signed Jacobian ∂(Fx, Fy, Mz)/∂(σx, σy, ϕγ, ϕψ), (..., 3, 4)."""
-        top = np.concatenate([self.C_sigma, self.C_phi], axis=-1)
-        row = np.concatenate([-self.C_Msigma, self.C_Mphi], axis=-1)
-        return np.concatenate([top, row], axis=-2)
+    def _C_Mtrans(self) -> np.ndarray:
+        return self.C_Msigma
 
     def to_practical(self) -> PracticalStiffness:
         """Practical stiffnesses at κ = σ/(1 − σx) by (1.36); spin stiffnesses unchanged."""
@@ -878,7 +896,7 @@ class TheoreticalStiffness:
 
 
 @dataclass(frozen=True)
-class PracticalStiffness:
+class PracticalStiffness(_SpinStiffnessMixin):
     """Generalised practical stiffnesses at (κx, κy, ϕγ, ϕψ) (1.31).
 
     C_kappa : C̃κ = ∇κFtᵀ, N, (..., 2, 2) (1.31a).   C_Mkappa : C̃Mκ = −∇κMzᵀ, N·m, (..., 1, 2)
@@ -900,26 +918,12 @@ class PracticalStiffness:
     chi_gamma: ArrayLike = 1.0
 
     @property
-    def C_phi_total(self) -> np.ndarray:
-        """Total-spin C̃ϕ, N·m, (..., 2, 1) (1.28a)."""
-        return _total_spin_columns(self.C_phi, self.C_Mphi, self.chi_gamma)[0]
+    def _C_trans(self) -> np.ndarray:
+        return self.C_kappa
 
     @property
-    def C_Mphi_total(self) -> np.ndarray:
-        """Total-spin C̃Mϕ, N·m², (..., 1, 1) (1.28b)."""
-        return _total_spin_columns(self.C_phi, self.C_Mphi, self.chi_gamma)[1]
-
-    def matrix(self, convention: Convention = "jacobian") -> np.ndarray:
-        """3×3 matrix over (κx, κy, ϕ) of (1.48b); "jacobian" flips the sign of the C̃Mκ row."""
-        return _book_or_jacobian_3x3(
-            self.C_kappa, self.C_phi_total, self.C_Mkappa, self.C_Mphi_total, convention
-        )
-
-    def jacobian(self) -> np.ndarray:
-        """Signed Jacobian ∂(Fx, Fy, Mz)/∂(κx, κy, ϕγ, ϕψ), (..., 3, 4)."""
-        top = np.concatenate([self.C_kappa, self.C_phi], axis=-1)
-        row = np.concatenate([-self.C_Mkappa, self.C_Mphi], axis=-1)
-        return np.concatenate([top, row], axis=-2)
+    def _C_Mtrans(self) -> np.ndarray:
+        return self.C_Mkappa
 
     def to_theoretical(self) -> TheoreticalStiffness:
         """Theoretical stiffnesses at σ = κ/(1 + κx) by (1.37)."""
