@@ -36,6 +36,20 @@ schema::
     method = "auto"                     # or "closed_form" / "numerical"
     grid = [100, 40]                    # [n_xi, n_eta]
 
+    [transient]                         # optional: a transient run (Ch. 4, Ch. 6)
+    distance = 0.45                     # m travelled
+    models = ["full_contact_patch", "two_regime"]  # of full_contact_patch, scp_full, scp_semi,
+                                        #   scp_linear, two_regime
+    initial = "undeformed"              # or "steady": the steady state of [transient.initial_slip]
+    # n_out = 301                       # output points on s (default 301)
+    [transient.initial_slip]            # same keys as [slip] (its own definition)
+    sigma_y = -0.1
+    [transient.input]                   # optional: slips against s, interpolated linearly
+    s = [0.0, 0.1, 0.2]                 # m, ascending; by default [slip] is a step at s = 0
+    sigma_y = [0.0, 0.1, 0.1]           # any [slip] key of the scenario's definition
+
+The carcass is compliant when [tyre] gives Cx and Cy, rigid otherwise.
+
 Angles are in radians unless the key ends in ``_deg``. A spin given as ``phi`` alone is taken as
 pure turn spin (phi_gamma = 0, phi_psi = phi); the classic theory only uses the sum ϕ = ϕγ + ϕψ.
 Practical and geometrical slips are converted with :mod:`patchviz.core.slips` ((1.10), (1.11),
@@ -58,6 +72,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
@@ -69,7 +85,7 @@ from .core.params import SHAPES, TyreParams
 
 SCHEMA_VERSION = 1
 MAX_FILE_BYTES = 1_000_000
-SECTIONS = ("meta", "tyre", "slip", "solve")
+SECTIONS = ("meta", "tyre", "slip", "solve", "transient")
 META_KEYS = ("title", "description", "reference", "note")
 TYRE_KEYS = ("shape", "a", "b", "Fz", "mu", "k", "kx", "ky", "C_sigma", "Cx", "Cy", "Rr", "eps_gamma", "thin")
 STIFFNESS_KEYS = ("k", "kx", "ky", "C_sigma")
@@ -90,6 +106,12 @@ _SLIP_GROUPS = (
 THEORIES = ("classic",)
 METHODS = ("auto", "closed_form", "numerical")
 DEFAULT_GRID = (100, 40)
+TRANSIENT_MODELS = ("full_contact_patch", "scp_full", "scp_semi", "scp_linear", "two_regime")
+TRANSIENT_KEYS = ("distance", "models", "initial", "initial_slip", "input", "n_out")
+INITIAL_CONDITIONS = ("undeformed", "steady")
+MAX_DISTANCE = 100.0  # m
+MAX_INPUT_ROWS = 10_000
+MAX_N_OUT = 20_001
 _INF_STRINGS = ("inf", "+inf", "infinity", "+infinity")
 
 
@@ -487,6 +509,109 @@ def _check_version(v: Any) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
+# [transient]
+@dataclass(frozen=True)
+class TransientSpec:
+    """A transient run: ``distance`` (m), the ``models`` to run, the initial condition and the
+    input program. ``initial_slip`` (a :class:`SlipSpec`) is required when ``initial`` is
+    "steady"; ``input`` is None (the [slip] values as a step at s = 0) or a dict with ``s`` (m,
+    ascending) and lists of slip values of the scenario's definition, as given."""
+
+    distance: float
+    models: tuple[str, ...] = ("full_contact_patch",)
+    initial: str = "undeformed"
+    initial_slip: SlipSpec | None = None
+    input: dict | None = None
+    n_out: int = 301
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"distance": self.distance, "models": list(self.models), "initial": self.initial}
+        if self.n_out != 301:
+            d["n_out"] = self.n_out
+        if self.initial_slip is not None:
+            d["initial_slip"] = self.initial_slip.to_dict()
+        if self.input is not None:
+            d["input"] = {k: list(v) for k, v in self.input.items()}
+        return d
+
+
+def _transient_from_table(table: Any, slip: SlipSpec, Rr: float, eps_gamma: float) -> TransientSpec:
+    t = _table("transient", table)
+    _unknown("transient", t, TRANSIENT_KEYS)
+    if "distance" not in t:
+        raise ValueError(f"transient.distance is missing; valid range: 0 < distance <= {MAX_DISTANCE:g} m")
+    distance = _num("transient.distance", t["distance"], f"0 < distance <= {MAX_DISTANCE:g} m",
+                    lambda v: 0.0 < v <= MAX_DISTANCE)  # fmt: skip
+    models = t.get("models", ["full_contact_patch"])
+    if isinstance(models, str) or not isinstance(models, (list, tuple)) or not models:
+        raise ValueError(
+            f"transient.models = {models!r} is not a non-empty list; "
+            f"valid names: {', '.join(TRANSIENT_MODELS)}"
+        )
+    for m in models:
+        _choice("transient.models", m, TRANSIENT_MODELS)
+    if len(set(models)) != len(models):
+        raise ValueError(
+            f"transient.models = {list(models)!r} repeats a model; valid: each name at most once"
+        )
+    initial = _choice("transient.initial", t.get("initial", "undeformed"), INITIAL_CONDITIONS)
+    initial_slip = None
+    if "initial_slip" in t:
+        try:
+            initial_slip = _slip_from_table(t["initial_slip"], Rr, eps_gamma)
+        except ValueError as e:
+            raise ValueError(str(e).replace("slip.", "transient.initial_slip.").replace(
+                "slip (", "transient.initial_slip (")) from None  # fmt: skip
+    if initial == "steady" and initial_slip is None:
+        raise ValueError(
+            "transient.initial = 'steady' needs a [transient.initial_slip] table (same keys as [slip])"
+        )
+    n_out = t.get("n_out", 301)
+    if isinstance(n_out, bool) or not isinstance(n_out, numbers.Integral) or not 2 <= n_out <= MAX_N_OUT:
+        raise ValueError(f"transient.n_out = {n_out!r} is out of range; valid range: integer 2..{MAX_N_OUT}")
+    inp = None
+    if "input" in t:
+        inp = _input_table(t["input"], slip.definition, distance)
+    return TransientSpec(distance, tuple(models), initial, initial_slip, inp, int(n_out))
+
+
+def _input_table(table: Any, definition: str, distance: float) -> dict[str, list[float]]:
+    t = _table("transient.input", table)
+    allowed = SLIP_KEYS[definition]
+    _unknown("transient.input", t, ("s", *allowed))
+    if "s" not in t:
+        raise ValueError("transient.input.s is missing; valid: an ascending list of distances, m")
+    out: dict[str, list[float]] = {}
+    for k, v in t.items():
+        name = f"transient.input.{k}"
+        if isinstance(v, (str, bytes, Mapping)) or not isinstance(v, (list, tuple)):
+            raise ValueError(f"{name} = {v!r} is not a list of numbers")
+        if not 2 <= len(v) <= MAX_INPUT_ROWS:
+            raise ValueError(f"{name} has {len(v)} entries; valid: 2..{MAX_INPUT_ROWS}")
+        out[k] = [_num(f"{name}[{i}]", x, "a finite number") for i, x in enumerate(v)]
+    s_ = out["s"]
+    if s_[0] < 0.0 or any(b <= a for a, b in zip(s_, s_[1:])):
+        raise ValueError(
+            f"transient.input.s = {s_!r} is not ascending from >= 0; valid: 0 <= s0 < s1 < ... (m)"
+        )
+    for k, v in out.items():
+        if len(v) != len(s_):
+            raise ValueError(
+                f"transient.input.{k} has {len(v)} entries but transient.input.s has {len(s_)}; "
+                "valid: equal lengths"
+            )
+    if len(out) == 1:
+        raise ValueError(
+            f"transient.input has only s; valid: s and at least one slip key of {', '.join(allowed)}"
+        )
+    for group in _SLIP_GROUPS:
+        given = [k for k in group if k in out]
+        if len(given) > 1:
+            raise ValueError(f"transient.input.{given[0]} and .{given[1]} are alternatives; give one")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
 # the scenario
 @dataclass(frozen=True)
 class Scenario:
@@ -503,6 +628,7 @@ class Scenario:
     solve: SolveOptions = field(default_factory=SolveOptions)
     schema_version: int = SCHEMA_VERSION
     tyre_spec: dict | None = None
+    transient: TransientSpec | None = None
 
     def __post_init__(self) -> None:
         _check_version(self.schema_version)
@@ -529,13 +655,50 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """The schema dict (round-trips through :func:`scenario_from_dict`)."""
-        return {
+        d = {
             "schema_version": self.schema_version,
             "meta": dict(self.meta),
             "tyre": dict(self.tyre_spec or {}),
             "slip": self.slip.to_dict(),
             "solve": self.solve.to_dict(),
         }
+        if self.transient is not None:
+            d["transient"] = self.transient.to_dict()
+        return d
+
+    def transient_program(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The transient input as theoretical slips against s: (s (m), σx, σy, ϕ (1/m)).
+
+        Without [transient.input] the [slip] values are a step at s = 0 (returned as the two
+        points s = 0 and s = distance). Each row of the table is resolved like [slip], its keys
+        overriding the [slip] values, by (1.10)-(1.12).
+        """
+        if self.transient is None:
+            raise ValueError("the scenario has no [transient] section")
+        tr, sl = self.transient, self.slip
+        if tr.input is None:
+            s_ = np.array([0.0, tr.distance])
+            return s_, np.full(2, sl.sigma_x), np.full(2, sl.sigma_y), np.full(2, sl.phi)
+        table = tr.input
+        s_ = np.asarray(table["s"], dtype=float)
+        out = np.empty((3, s_.size))
+        for i in range(s_.size):
+            values = dict(sl.values)
+            for k, col in table.items():
+                if k == "s":
+                    continue
+                for group in _SLIP_GROUPS:
+                    if k in group:
+                        for other in group:
+                            if other != k:
+                                values.pop(other, None)
+                values[k] = col[i]
+            try:
+                r = _resolve(sl.definition, values, self.tyre.Rr, self.tyre.eps_gamma)
+            except ValueError as e:
+                raise ValueError(f"transient.input row {i} (s = {s_[i]:g} m): {e}") from None
+            out[:, i] = (r.sigma_x, r.sigma_y, r.phi)
+        return s_, out[0], out[1], out[2]
 
     # -------------------------------------------------------------------- derived scenarios
     def with_overrides(self, overrides: Iterable[str | tuple[str, str, Any]]) -> Scenario:
@@ -652,7 +815,14 @@ def scenario_from_dict(d: Mapping[str, Any]) -> Scenario:
     params, spec = _tyre_from_table(d["tyre"])
     slip = _slip_from_table(d.get("slip", {}), params.Rr, params.eps_gamma)
     solve = _solve_from_table(d.get("solve", {}))
-    return Scenario(meta=meta, tyre=params, slip=slip, solve=solve, schema_version=version, tyre_spec=spec)
+    transient = None
+    if "transient" in d:
+        transient = _transient_from_table(d["transient"], slip, params.Rr, params.eps_gamma)
+    scn = Scenario(meta=meta, tyre=params, slip=slip, solve=solve, schema_version=version, tyre_spec=spec,
+                   transient=transient)  # fmt: skip
+    if transient is not None and transient.input is not None:
+        scn.transient_program()  # every row must resolve
+    return scn
 
 
 def _one_line(msg: str) -> str:
@@ -772,17 +942,21 @@ def _toml_value(v: Any) -> str:
 
 
 def dumps_toml(d: Mapping[str, Any], header: str = "") -> str:
-    """TOML text of a flat dict: top-level scalars, then one ``[table]`` per nested dict."""
+    """TOML text of a dict: top-level scalars, then one ``[table]`` per nested dict (and
+    ``[table.sub]`` for the dicts inside it, e.g. [transient.input])."""
     lines = [f"# {line}" if line else "#" for line in header.splitlines()]
-    scalars = [(k, v) for k, v in d.items() if not isinstance(v, Mapping)]
-    tables = [(k, v) for k, v in d.items() if isinstance(v, Mapping)]
-    lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in scalars]
-    for name, table in tables:
-        lines += ["", f"[{_toml_key(name)}]"]
-        for k, v in table.items():
+    lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in d.items() if not isinstance(v, Mapping)]
+
+    def table(path: str, t: Mapping[str, Any]) -> None:
+        lines.extend(["", f"[{path}]"])
+        lines.extend(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in t.items() if not isinstance(v, Mapping))
+        for k, v in t.items():
             if isinstance(v, Mapping):
-                raise TypeError(f"nested table {name}.{k} is not supported by this flat TOML writer")
-            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+                table(f"{path}.{_toml_key(k)}", v)
+
+    for name, t in d.items():
+        if isinstance(t, Mapping):
+            table(_toml_key(name), t)
     return "\n".join(lines) + "\n"
 
 
