@@ -16,4 +16,10 @@ def sweep(scenario, **kwargs):  # noqa: ANN001, ANN201
     return _sweep(scenario, **kwargs)
 
 
-__all__ = ["solve", "sweep", "__version__"]
+def solve_transient(scenario, **kwargs):  # noqa: ANN001, ANN201
+    from .api import solve_transient as _solve_transient
+
+    return _solve_transient(scenario, **kwargs)
+
+
+__all__ = ["solve", "sweep", "solve_transient", "__version__"]

@@ -280,3 +280,99 @@ def stiffness(
     raise ValueError(
         f"definition = {definition!r} is not valid; valid values: theoretical, practical, geometrical"
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# transients (Ch. 4 and Ch. 6)
+@dataclass(frozen=True)
+class TransientRun:
+    """A transient run of a scenario's [transient] section.
+
+    ``s`` (m) is the common output grid; ``models[name]`` holds "Fx", "Fy" (N) and "Mz" (N·m)
+    on it for every model asked for. ``full`` is the full-contact-patch result of
+    :func:`patchviz.core.transient.solve_transient` (fields and edges at every stored s), or
+    None when that model was not run.
+    """
+
+    scenario: Scenario
+    s: np.ndarray
+    models: dict[str, dict[str, np.ndarray]]
+    full: Any = None
+
+    def to_dict(self) -> dict[str, Any]:
+        tr = self.scenario.transient
+        d: dict[str, Any] = {
+            "s": self.s.tolist(),
+            "models": {
+                m: {k: np.asarray(v).tolist() for k, v in out.items()} for m, out in self.models.items()
+            },
+            "distance": tr.distance,
+            "initial": tr.initial,
+        }
+        if self.full is not None:
+            d["sigma_prime"] = _resample(self.full.s, np.asarray(self.full.sigma_prime), self.s).tolist()
+            d["delta"] = _resample(self.full.s, np.asarray(self.full.delta), self.s).tolist()
+        return d
+
+
+def _resample(s_src: np.ndarray, values: np.ndarray, s_out: np.ndarray) -> np.ndarray:
+    """Linear interpolation of ``values`` (n,) or (n, k) from ``s_src`` onto ``s_out``."""
+    v = np.asarray(values, dtype=float)
+    if v.ndim == 1:
+        return np.interp(s_out, s_src, v)
+    return np.stack([np.interp(s_out, s_src, v[:, j]) for j in range(v.shape[1])], axis=1)
+
+
+def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> TransientRun:
+    """Run every model of the scenario's [transient] section on the same s grid.
+
+    The input program is [transient.input] (slips against s, interpolated linearly) or the [slip]
+    values applied as a step at s = 0; the initial condition is the undeformed tyre or the steady
+    state of [transient.initial_slip]. The carcass is compliant when [tyre] gives Cx and Cy.
+    Models: "full_contact_patch" (Ch. 4, :mod:`patchviz.core.transient`) and the Ch. 6 models
+    "scp_full", "scp_semi", "scp_linear", "two_regime" (:mod:`patchviz.core.models`).
+    """
+    from .core import models as ode
+    from .core import transient as pde
+
+    scn = _coerce(scenario)
+    _check_theory(scn)
+    tr = scn.transient
+    if tr is None:
+        raise ValueError("the scenario has no [transient] section; add one with at least distance = ... (m)")
+    params = scn.tyre
+    knots, sx, sy, ph = scn.transient_program()
+    if tr.input is None:
+        prog_pde = pde.TransientInput.step(float(sx[0]), float(sy[0]), float(ph[0]))
+        prog_ode = ode.SlipProgram.step(float(sx[0]), float(sy[0]), float(ph[0]))
+    else:
+        prog_pde = pde.TransientInput.table(knots, sigma_x=sx, sigma_y=sy, phi=ph)
+        prog_ode = ode.SlipProgram.table(knots, sigma_x=sx, sigma_y=sy, phi=ph)
+    s_out = np.linspace(0.0, tr.distance, tr.n_out)
+    n_xi, n_eta = scn.solve.grid
+    initial_pde: Any = "undeformed"
+    initial_ode: Any = None
+    if tr.initial == "steady":
+        i0 = tr.initial_slip
+        initial_pde = ("steady", (i0.sigma_x, i0.sigma_y, i0.phi))
+        st = _route(scn, i0.sigma_x, i0.sigma_y, i0.phi, "auto", fields=False)
+        initial_ode = {"Fx": float(st.Fx), "Fy": float(st.Fy), "Mz": float(st.Mz)}
+    out: dict[str, dict[str, np.ndarray]] = {}
+    full = None
+    for name in tr.models:
+        if name == "full_contact_patch":
+            full = pde.solve_transient(
+                params, prog_pde, tr.distance, n_xi=n_xi, n_eta=n_eta, initial=initial_pde
+            )
+            out[name] = {k: _resample(np.asarray(full.s), np.asarray(getattr(full, k)), s_out)
+                         for k in ("Fx", "Fy", "Mz")}  # fmt: skip
+        else:
+            r = ode.simulate(name, params, prog_ode, tr.distance, n_out=tr.n_out, initial=initial_ode)
+            out[name] = {
+                k: _resample(np.asarray(r.s), np.asarray(getattr(r, k)), s_out) for k in ("Fx", "Fy", "Mz")
+            }
+    for name, vals in out.items():
+        for k, v in vals.items():
+            if not np.all(np.isfinite(v)):
+                raise ValueError(f"the {name} model gave non-finite {k}; check the inputs")
+    return TransientRun(scenario=scn, s=s_out, models=out, full=full)

@@ -223,11 +223,44 @@ def _explorer() -> Any:
 
 
 # ------------------------------------------------------------------------------------ commands
+def transient_summary(scn: Scenario, run: Any) -> dict[str, Any]:
+    """The ``--json`` object of a transient scenario: "s" (m) and "models": {name: {"Fx", "Fy",
+    "Mz"}} on the same s, plus "sigma_prime" and "delta" (m) of the full contact patch when it
+    ran. Raises ValueError when a number is not finite."""
+    d = run.to_dict()
+    for name, out in d["models"].items():
+        for k, v in out.items():
+            if not all(math.isfinite(x) for x in v):
+                raise ValueError(f"the {name} model gave a non-finite {k}; check the scenario inputs")
+    d["scenario"] = scn.title
+    d["grid"] = list(scn.solve.grid)
+    return d
+
+
+def format_transient_table(scn: Scenario, d: dict[str, Any]) -> str:
+    """Readable summary of a transient run: the forces at a few travelled distances per model."""
+    s = d["s"]
+    picks = sorted({0, len(s) // 4, len(s) // 2, (3 * len(s)) // 4, len(s) - 1})
+    lines = [f"{scn.title}  [{scn.meta.get('reference', '')}]".rstrip(" []"),
+             f"  transient over {d['distance']:g} m, initial condition: {d['initial']}", ""]  # fmt: skip
+    for name, out in d["models"].items():
+        lines.append(f"  {name}")
+        lines.append(f"    {'s (m)':>10} {'Fx (N)':>10} {'Fy (N)':>10} {'Mz (N m)':>10}")
+        for i in picks:
+            lines.append(f"    {s[i]:10.4g} {out['Fx'][i]:10.4g} {out['Fy'][i]:10.4g} {out['Mz'][i]:10.4g}")
+    return "\n".join(lines)
+
+
 def _solve_and_print(source: str, overrides: Sequence[str], as_json: bool) -> int:
     try:
         scn = _load(source, overrides)
         from . import api  # imported here: numba and the solvers load only when solving
 
+        if scn.transient is not None:
+            d = transient_summary(scn, api.solve_transient(scn))
+            text = json.dumps(d, indent=None if len(d["s"]) > 50 else 2, allow_nan=False)
+            _print(text if as_json else format_transient_table(scn, d))
+            return EXIT_OK
         d = summary(scn, api.solve(scn))
     except (ValueError, OSError, NotImplementedError) as e:
         return _fail(e)

@@ -223,3 +223,47 @@ def test_slip_definition_switch_keeps_the_operating_point(app):
         assert c.gui_value(slider(c, "κx longitudinal (-)").uuid) == pytest.approx(0.1 / 0.9, rel=1e-6)
     finally:
         c.close()
+
+
+def test_transient_mode_scrub_step_play_and_recompute_only_on_input(app):
+    c, session = connect(app)
+    try:
+        c.set_gui_value(slider(c, "Compliant carcass").uuid, True)
+        assert c.wait_for(lambda: not session.scenario.tyre.rigid_carcass, timeout=TIMEOUT)
+        settle(c, session)
+        c.set_gui_value(slider(c, "Transient mode").uuid, True)
+        assert c.wait_for(lambda: session.last_run is not None, timeout=TIMEOUT)
+        settle(c, session)
+        run = session.last_run
+        assert set(run.models) == {"full_contact_patch", "two_regime"}
+        assert session.last_result.method == "transient"
+        s_uuid = slider(c, "s̄ = s/2a (-)").uuid
+        a2 = 2 * session.scenario.tyre.a
+        c.set_gui_value(s_uuid, 0.4)
+        assert c.wait_for(lambda: session.last_rendered_serial > 0, TIMEOUT)
+        settle(c, session)
+        assert session.last_run is run  # scrubbing shows stored results
+        expect = float(np.interp(0.4 * a2, run.full.s, run.full.Fy))
+        assert float(session.last_result.Fy) == pytest.approx(expect, rel=1e-9)
+        assert "/patch/edges/travelling" in c.scene_names()  # 0 < s < 2a
+        assert any("σ′" in m for m in c.markdown_texts())
+        transient_plots = [p for p in c.uplots() if "against s̄" in str(p.props.get("title", ""))]
+        assert len(transient_plots) == 3
+        c.click_button(slider(c, "Step forward (→)").uuid)
+        assert c.wait_for(lambda: c.gui_value(s_uuid) > 0.4, TIMEOUT)
+        settle(c, session)
+        assert session.last_run is run
+        # play from 0: the timeline advances by itself
+        c.set_gui_value(s_uuid, 0.0)
+        settle(c, session)
+        c.click_button(slider(c, "Play / pause (space)").uuid)
+        assert c.wait_for(lambda: c.gui_value(s_uuid) > 0.05, TIMEOUT)
+        c.click_button(slider(c, "Play / pause (space)").uuid)
+        settle(c, session)
+        # changing an input recomputes the run
+        c.set_gui_value(slider(c, "run length s/2a (-)").uuid, 2.0)
+        assert c.wait_for(lambda: session.last_run is not run, TIMEOUT)
+        settle(c, session)
+        assert session.last_run.scenario.transient.distance == pytest.approx(2.0 * a2)
+    finally:
+        c.close()

@@ -7,6 +7,7 @@ solves (:mod:`patchviz.api`), builds the scene and plot data with the pure build
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import html
 import json
@@ -30,6 +31,7 @@ from ..presets import PresetEntry, list_presets, load_preset, save_user_preset
 from ..scenario import Scenario, scenario_from_dict
 from ..viz.plots import make_plot_data, uplot_kwargs
 from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene
+from .transient_panel import TransientPanel, TransientRequest
 from .worker import LatestValueWorker
 
 if TYPE_CHECKING:
@@ -65,6 +67,7 @@ class Request:
     scenario: Scenario
     display: DisplayOptions
     serial: int
+    transient: TransientRequest = TransientRequest(False, None, 0.0)
 
 
 def _others(current: float, refs: tuple[float, ...], n: int = 3) -> tuple[float, ...]:
@@ -79,6 +82,8 @@ def _others(current: float, refs: tuple[float, ...], n: int = 3) -> tuple[float,
 
 
 def _fmt(v: float, unit: str = "", digits: int = 4) -> str:
+    if math.isnan(v):
+        return "–"
     if not math.isfinite(v):
         return "∞" if v > 0 else "−∞"
     s = f"{v:.{digits}g}"
@@ -109,6 +114,7 @@ class ClientSession:
         self._presets: list[PresetEntry] = []
         self.renders = 0
         self.last_result: Any = None
+        self.last_run: Any = None
         self.last_rendered_serial = -1
         self._build_gui()
         self._set_camera()
@@ -119,6 +125,7 @@ class ClientSession:
     def close(self) -> None:
         """Stop the worker and drop references (the client's GUI and scene go with it)."""
         self._closed = True
+        self.transient.close()
         self.worker.stop()
         self._nodes.clear()
         self._plots.clear()
@@ -186,6 +193,10 @@ class ClientSession:
                 )
                 h["k"] = gui.add_number("k tread stiffness (N/m³)", 2.67e7, min=1.0e4, max=1.0e11, step=1.0e5)
                 h["aniso"] = gui.add_slider("ky/kx anisotropy (-)", 0.25, 4.0, 0.05, 1.0)
+            with gui.add_folder("Carcass (transients)"):
+                h["compliant"] = gui.add_checkbox("Compliant carcass", False)
+                h["Cx"] = gui.add_number("C′x longitudinal (N/m)", 6.0e5, min=1.0e3, max=1.0e8, step=1.0e4)
+                h["Cy"] = gui.add_number("C′y lateral (N/m)", 2.4e5, min=1.0e3, max=1.0e8, step=1.0e4)
             with gui.add_folder("Wheel (camber)"):
                 h["Rr"] = gui.add_number("Rr rolling radius (m)", 0.3, min=0.05, max=2.0, step=0.01)
                 h["eps_gamma"] = gui.add_slider("εγ camber reduction (-)", 0.0, 0.95, 0.01, 0.0)
@@ -206,6 +217,8 @@ class ClientSession:
             h["show_vectors"] = gui.add_checkbox("Force Ft and moment Mz", True)
             h["opacity"] = gui.add_slider("Surface opacity", 0.2, 1.0, 0.05, 1.0)
 
+        self.transient = TransientPanel(self, tabs.add_tab("Transient", viser.Icon.PLAYER_PLAY))
+
         with tabs.add_tab("Presets", viser.Icon.FOLDER):
             self._presets = list_presets(self.app.preset_dirs)
             labels = tuple(p.label for p in self._presets) or ("default",)
@@ -224,6 +237,7 @@ class ClientSession:
             h[name].on_update(self._callback(name, interactive=True))
         for name in (
             "definition", "mu_inf", "shape", "thin", "stiff_mode", "C_sigma", "k", "Rr", "method", "quantity",
+            "compliant", "Cx", "Cy",
             "show_bound", "show_pressure", "show_bristles", "show_edges", "show_vectors",
         ):  # fmt: skip
             h[name].on_update(self._callback(name, interactive=False))
@@ -305,9 +319,8 @@ class ClientSession:
                 else float(h["k"].value)
             )
             tyre["kx"], tyre["ky"] = kx, kx * ratio
-        for key in ("Cx", "Cy"):
-            if key in d.get("tyre", {}):
-                tyre[key] = d["tyre"][key]
+        if h["compliant"].value:
+            tyre["Cx"], tyre["Cy"] = float(h["Cx"].value), float(h["Cy"].value)
         d["tyre"] = tyre
         d["solve"] = {
             "theory": "classic",
@@ -385,6 +398,9 @@ class ClientSession:
             h["C_sigma"].value = float(t.C_sigma_x)
             h["k"].value = float(t.kx)
             self._set_clamped(h["aniso"], t.ky / t.kx)
+            h["compliant"].value = not t.rigid_carcass
+            if not t.rigid_carcass:
+                h["Cx"].value, h["Cy"].value = float(t.Cx), float(t.Cy)
             h["Rr"].value = float(t.Rr)
             self._set_clamped(h["eps_gamma"], t.eps_gamma)
             h["method"].value = METHOD_LABELS.get(scn.solve.method, "auto")
@@ -396,6 +412,16 @@ class ClientSession:
                 self._note.content = self._note_md()
         finally:
             self._syncing = False
+
+    @contextlib.contextmanager
+    def syncing(self):  # noqa: ANN201 - a context manager
+        """Set controls from the code: their callbacks are ignored meanwhile."""
+        prev = self._syncing
+        self._syncing = True
+        try:
+            yield
+        finally:
+            self._syncing = prev
 
     @staticmethod
     def _set_clamped(handle: Any, value: float) -> None:
@@ -418,6 +444,7 @@ class ClientSession:
         h["C_sigma"].visible = cs
         h["k"].visible = not cs
         h["mu"].disabled = bool(h["mu_inf"].value)
+        h["Cx"].visible = h["Cy"].visible = bool(h["compliant"].value)
         h["b"].disabled = False
 
     # ------------------------------------------------------------------ events
@@ -497,11 +524,19 @@ class ClientSession:
 
     def _submit(self, interactive: bool) -> None:
         self._serial += 1
-        self.worker.submit(Request(self.scenario, self.display, self._serial), interactive=interactive)
+        try:
+            tr = self.transient.request(self.scenario)
+        except ValueError as exc:
+            self._notify_error("Transient not run", exc)
+            tr = TransientRequest(False, None, 0.0)
+        self.worker.submit(Request(self.scenario, self.display, self._serial, tr), interactive=interactive)
 
     # ------------------------------------------------------------------ rendering (worker thread)
     def _render(self, req: Request, coarse: bool) -> None:
         if self._closed:
+            return
+        if req.transient.on:
+            self._render_transient(req, coarse)
             return
         scn = req.scenario
         n_xi, n_eta = scn.solve.grid
@@ -534,6 +569,40 @@ class ClientSession:
                 self._last_equations = eq_key
         self.client.flush()
         self.last_result = result
+        self.last_rendered_serial = req.serial
+        self.renders += 1
+
+    def _render_transient(self, req: Request, coarse: bool) -> None:
+        """Transient mode: the run (recomputed only when an input changed) and its state at s̄."""
+        tscn = req.transient.scenario
+        n_xi, n_eta = tscn.solve.grid
+        if coarse and (n_xi > COARSE_GRID[0] or n_eta > COARSE_GRID[1]):
+            tscn = tscn.with_solve(grid=[min(n_xi, COARSE_GRID[0]), min(n_eta, COARSE_GRID[1])])
+        panel = self.transient
+        try:
+            run, new = panel.ensure_run(tscn)
+            snap = panel.snapshot(run, req.transient.s_bar)
+            if snap is None:  # no full contact patch: show the steady state of the slips
+                snap = api.solve(tscn)
+            scene = build_patch_scene(snap, req.display)
+            plots = panel.plot_updates(run, req.transient.s_bar)
+        except ValueError as exc:
+            self._notify_error("Cannot run the transient", exc)
+            return
+        static_key = (tscn.tyre, req.display)
+        static = build_static_scene(tscn.tyre, req.display) if static_key != self._last_static_key else None
+        with self.client.atomic():
+            if static is not None:
+                self._write_scene(static, prefix="/road")
+                self._last_static_key = static_key
+            self._write_scene(scene, prefix="/patch")
+            self._readout.content = self._readout_html(snap)
+            self._write_legend(scene)
+            panel.write_plots(plots)
+            panel.readout.content = panel.readout_md(run, req.transient.s_bar)
+        self.client.flush()
+        self.last_result = snap
+        self.last_run = run
         self.last_rendered_serial = req.serial
         self.renders += 1
 

@@ -515,6 +515,7 @@ def build_patch_scene(result: SteadyResult, opts: DisplayOptions | None = None) 
             "adhesion": (colors.ADHESION_EDGE, colors.ADHESION_EDGE_HEX, "adhesion edge"),
             "leading": (colors.LEADING_EDGE, colors.LEADING_EDGE_HEX, "leading edge"),
             "trailing": (colors.TRAILING_EDGE, colors.TRAILING_EDGE_HEX, "trailing edge"),
+            "travelling": (colors.TRAVELLING_EDGE, colors.TRAVELLING_EDGE_HEX, "travelling edge"),
         }
         segs: dict[str, list[np.ndarray]] = {k: [] for k in edge_cols}
         for e in result.edges:

@@ -1,0 +1,310 @@
+"""The transient mode of the explorer (book Ch. 4 and Ch. 6).
+
+The panel defines the input (a step from the initial condition to the slips of the Explore tab),
+the initial condition (undeformed, or the steady state of other slips), the run length and the
+models; it shows a timeline in s̄ = s/2a with play/pause, single steps, a speed and scrubbing.
+Only changing an input recomputes the run; stepping and scrubbing show stored results.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import viser
+
+from .. import api
+from ..core.result import SteadyResult
+from ..scenario import Scenario, scenario_from_dict
+from ..sweeps import Curve, CurveFamily
+from ..viz.plots import make_plot_data
+
+if TYPE_CHECKING:
+    from .session import ClientSession
+
+MODEL_LABELS = {
+    "full_contact_patch": "nonlinear full contact patch (Ch. 4)",
+    "scp_full": "single contact point, full-nonlinear (6.6)",
+    "scp_semi": "single contact point, semi-nonlinear (6.11)",
+    "scp_linear": "single contact point, linear (6.14)",
+    "two_regime": "two-regime model (6.28)",
+}
+NEEDS_COMPLIANT = ("scp_full", "scp_semi", "scp_linear")
+INITIAL_LABELS = ("undeformed", "steady state of the initial slips")
+PLAY_DT = 0.05  # s between playback frames
+
+
+@dataclass(frozen=True)
+class TransientRequest:
+    """The transient part of a render request."""
+
+    on: bool
+    scenario: Scenario | None  # the scenario with its [transient] section, None when off
+    s_bar: float  # current s/2a
+
+
+class TransientPanel:
+    """GUI, state and rendering helpers of the transient mode for one client."""
+
+    def __init__(self, session: ClientSession, tab: Any):
+        self.session = session
+        gui = session.client.gui
+        h = self.h = {}
+        self._playing = False
+        self._play_thread: threading.Thread | None = None
+        self._run: Any = None
+        self._run_key: Any = None
+        self._lock = threading.Lock()
+        with tab:
+            h["on"] = gui.add_checkbox("Transient mode", False)
+            with gui.add_folder("Input and initial condition"):
+                gui.add_markdown("Input: a step at s = 0 to the slips of the *Explore* tab.")
+                h["initial"] = gui.add_dropdown(
+                    "Initial condition", INITIAL_LABELS, initial_value=INITIAL_LABELS[0]
+                )
+                h["sx0"] = gui.add_slider("initial σx (-)", -0.9, 0.9, 0.005, 0.0)
+                h["sy0"] = gui.add_slider("initial σy (-)", -0.9, 0.9, 0.005, -0.1)
+                h["phi0"] = gui.add_slider("initial ϕ (1/m)", -40.0, 40.0, 0.1, 0.0)
+                h["length"] = gui.add_slider("run length s/2a (-)", 0.5, 8.0, 0.5, 3.0)
+            with gui.add_folder("Models"):
+                for name, label in MODEL_LABELS.items():
+                    h[f"m_{name}"] = gui.add_checkbox(label, name in ("full_contact_patch", "two_regime"))
+            with gui.add_folder("Timeline"):
+                h["s_bar"] = gui.add_slider("s̄ = s/2a (-)", 0.0, 3.0, 0.005, 0.0)
+                h["play"] = gui.add_button("Play / pause (space)", icon=viser.Icon.PLAYER_PLAY)
+                h["back"] = gui.add_button("Step back (←)", icon=viser.Icon.PLAYER_TRACK_PREV)
+                h["fwd"] = gui.add_button("Step forward (→)", icon=viser.Icon.PLAYER_TRACK_NEXT)
+                h["speed"] = gui.add_slider("speed (s̄ per second)", 0.05, 2.0, 0.05, 0.25)
+                self.readout = gui.add_markdown("")
+            empty = (np.array([0.0, 1.0]), np.array([0.0, 0.0]))
+            scales = {
+                "x": {"time": False, "auto": False, "range": (0.0, 1.0)},
+                "y": {"auto": False, "range": (-1.0, 1.0)},
+            }
+            self.plots = {
+                k: gui.add_uplot(data=empty, series=({"label": "s"}, {"label": k}), aspect=1.6, scales=scales)
+                for k in ("Fx", "Fy", "Mz")
+            }  # fmt: skip
+            self._plot_sig: dict[str, Any] = {}
+        for name in ("on", "initial", "sx0", "sy0", "phi0", "length", *(f"m_{m}" for m in MODEL_LABELS)):
+            h[name].on_update(self._changed)
+        h["s_bar"].on_update(self._scrubbed)
+        h["play"].on_click(lambda _: self.toggle_play())
+        h["back"].on_click(lambda _: self.step(-1))
+        h["fwd"].on_click(lambda _: self.step(+1))
+        self._commands = []
+        for key, label, fn in (
+            ("space", "Play / pause the transient", self.toggle_play),
+            ("arrowright", "Step the transient forward", lambda: self.step(+1)),
+            ("arrowleft", "Step the transient back", lambda: self.step(-1)),
+        ):
+            try:
+                cmd = gui.add_command(label, hotkey=key)
+                cmd.on_trigger(lambda _e, fn=fn: fn() if self.h["on"].value else None)
+                self._commands.append(cmd)
+            except Exception:  # the command palette is experimental in viser 1.1
+                pass
+        self._update_visibility()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def on(self) -> bool:
+        return bool(self.h["on"].value)
+
+    def models(self) -> list[str]:
+        return [m for m in MODEL_LABELS if self.h[f"m_{m}"].value]
+
+    def transient_scenario(self, base: Scenario) -> Scenario:
+        """``base`` with a [transient] section from the controls (validated)."""
+        h = self.h
+        models = self.models()
+        if base.tyre.rigid_carcass:
+            models = [m for m in models if m not in NEEDS_COMPLIANT]
+        if not models:
+            raise ValueError(
+                "no transient model to run: tick a model (the single contact point models need a "
+                "compliant carcass, set in the Tyre tab)"
+            )
+        d = base.to_dict()
+        t: dict[str, Any] = {
+            "distance": float(h["length"].value) * 2.0 * base.tyre.a,
+            "models": models,
+            "n_out": 301,
+        }
+        if h["initial"].value == INITIAL_LABELS[1]:
+            t["initial"] = "steady"
+            t["initial_slip"] = {"sigma_x": float(h["sx0"].value), "sigma_y": float(h["sy0"].value),
+                                 "phi": float(h["phi0"].value)}  # fmt: skip
+        d["transient"] = t
+        return scenario_from_dict(d)
+
+    def request(self, base: Scenario) -> TransientRequest:
+        if not self.on:
+            return TransientRequest(False, None, 0.0)
+        return TransientRequest(True, self.transient_scenario(base), float(self.h["s_bar"].value))
+
+    def _update_visibility(self) -> None:
+        steady = self.h["initial"].value == INITIAL_LABELS[1]
+        for k in ("sx0", "sy0", "phi0"):
+            self.h[k].visible = steady
+        for p in self.plots.values():
+            p.visible = self.on
+
+    # ------------------------------------------------------------------ events
+    def _changed(self, event: viser.GuiEvent) -> None:
+        s = self.session
+        if s._syncing or s._closed:
+            return
+        self._update_visibility()
+        length = float(self.h["length"].value)
+        with s.syncing():
+            self.h["s_bar"].max = length
+            if self.h["s_bar"].value > length:
+                self.h["s_bar"].value = length
+        try:
+            if self.on:
+                self.transient_scenario(s.scenario)  # validate now: the user sees errors at once
+        except ValueError as exc:
+            s._notify_error("Invalid transient input", exc)
+            return
+        s._submit(False)
+
+    def _scrubbed(self, event: viser.GuiEvent) -> None:
+        s = self.session
+        if s._syncing or s._closed or not self.on:
+            return
+        s._submit(False)
+
+    def step(self, direction: int) -> None:
+        """Move the timeline by one stored step of the full contact patch run (or 1/100 of 2a)."""
+        s = self.session
+        run = self._run
+        n_xi = s.scenario.solve.grid[0]
+        d = 1.0 / n_xi if run is None else float(np.median(np.diff(run.s))) / (2.0 * s.scenario.tyre.a)
+        self._set_s_bar(float(self.h["s_bar"].value) + direction * d)
+
+    def _set_s_bar(self, v: float) -> None:
+        s = self.session
+        v = min(max(v, 0.0), float(self.h["s_bar"].max))
+        with s.syncing():
+            self.h["s_bar"].value = v
+        s._submit(False)
+
+    def toggle_play(self) -> None:
+        if not self.on:
+            return
+        self._playing = not self._playing
+        if self._playing and (self._play_thread is None or not self._play_thread.is_alive()):
+            if float(self.h["s_bar"].value) >= float(self.h["s_bar"].max) - 1e-9:
+                self._set_s_bar(0.0)
+            self._play_thread = threading.Thread(target=self._play_loop, daemon=True, name="patchviz-play")
+            self._play_thread.start()
+
+    def _play_loop(self) -> None:
+        last = time.monotonic()
+        while self._playing and not self.session._closed:
+            time.sleep(PLAY_DT)
+            now = time.monotonic()
+            v = float(self.h["s_bar"].value) + float(self.h["speed"].value) * (now - last)
+            last = now
+            top = float(self.h["s_bar"].max)
+            if v >= top:
+                self._set_s_bar(top)
+                self._playing = False
+                break
+            self._set_s_bar(v)
+
+    def close(self) -> None:
+        self._playing = False
+        self._run = None
+
+    # ------------------------------------------------------------------ rendering (worker thread)
+    def ensure_run(self, scn: Scenario) -> tuple[Any, bool]:
+        """The run for ``scn`` (computed only when an input changed); True when it is new."""
+        key = json.dumps(scn.to_dict(), sort_keys=True, default=str)
+        with self._lock:
+            if key == self._run_key and self._run is not None:
+                return self._run, False
+        run = api.solve_transient(scn)
+        with self._lock:
+            self._run, self._run_key = run, key
+        return run, True
+
+    def snapshot(self, run: Any, s_bar: float) -> SteadyResult | None:
+        """The full contact patch's state at s = s̄·2a as a result the scene builder draws."""
+        full = run.full
+        if full is None:
+            return None
+        p = run.scenario.tyre
+        s = min(max(s_bar * 2.0 * p.a, float(full.s[0])), float(full.s[-1]))
+        fields = full.fields_at(s)
+        edges = full.edges_at(s)
+        Fx, Fy, Mz = (float(np.interp(s, full.s, getattr(full, k))) for k in ("Fx", "Fy", "Mz"))
+        sp = run.scenario.slip
+        w = np.asarray(full.grid.weights) if hasattr(full.grid, "weights") else None
+        adh = np.asarray(fields.adhesion, dtype=float)
+        frac = float((adh * w).sum() / w.sum()) if w is not None and w.sum() > 0 else float(adh.mean())
+        return SteadyResult(
+            params=p, sigma_x=np.asarray(sp.sigma_x), sigma_y=np.asarray(sp.sigma_y), phi=np.asarray(sp.phi),
+            Fx=np.asarray(Fx), Fy=np.asarray(Fy), Mz=np.asarray(Mz), adhesion_fraction=np.asarray(frac),
+            method="transient", model="full_contact_patch", equations=("4.1", "4.45", "4.49"),
+            grid=full.grid, fields=fields, edges=tuple(edges),
+        )  # fmt: skip
+
+    def plot_updates(self, run: Any, s_bar: float) -> dict[str, Any]:
+        """Plot data of Fx, Fy, Mz against s̄ for every model, with the cursor at s̄."""
+        a2 = 2.0 * run.scenario.tyre.a
+        x = run.s / a2
+        out = {}
+        for k, unit in (("Fx", "N"), ("Fy", "N"), ("Mz", "N·m")):
+            curves = tuple(Curve("s_bar", k, x, np.asarray(vals[k]), {}) for vals in run.models.values())
+            fam = CurveFamily(f"transient_{k}", f"{k} ({unit}) against s̄ = s/2a", "", curves)
+            first = next(iter(run.models.values()))
+            marker = (s_bar, float(np.interp(s_bar, x, first[k])))
+            pd = make_plot_data(fam, marker=marker)
+            labels = tuple(MODEL_LABELS[m] for m in run.models) + ("current s̄",)
+            out[k] = (pd, labels)
+        return out
+
+    def write_plots(self, updates: dict[str, Any]) -> None:
+        from ..viz.plots import uplot_kwargs
+
+        for k, (pd, labels) in updates.items():
+            handle = self.plots[k]
+            kw = uplot_kwargs(pd)
+            series = [dict(x) for x in kw["series"]]
+            series[0]["label"] = "s̄ (-)"
+            for i, lab in enumerate(labels, start=1):
+                if i < len(series):
+                    series[i]["label"] = lab
+            sig = tuple(x.get("label") for x in series)
+            if self._plot_sig.get(k) != sig:
+                handle.series = tuple(series)
+                handle.axes = ({"label": "s̄ = s/2a (-)"}, kw["axes"][1])
+                handle.title = kw["title"]
+                self._plot_sig[k] = sig
+            handle.data = tuple(np.asarray(a, dtype=np.float64) for a in kw["data"])
+            handle.scales = kw["scales"]
+            if not handle.visible:
+                handle.visible = True
+
+    def readout_md(self, run: Any, s_bar: float) -> str:
+        full = run.full
+        parts = [f"s̄ = {s_bar:.3f}, s = {s_bar * 2 * run.scenario.tyre.a * 1000:.1f} mm"]
+        if full is not None:
+            s = s_bar * 2.0 * run.scenario.tyre.a
+            sp = np.asarray(full.sigma_prime)
+            de = np.asarray(full.delta)
+            spx, spy = (float(np.interp(s, full.s, sp[:, j])) for j in range(2))
+            dx, dy = (float(np.interp(s, full.s, de[:, j])) for j in range(2))
+            parts.append(f"σ′ = ({spx:.4f}, {spy:.4f})")
+            parts.append(f"δ = ({dx * 1000:.3f}, {dy * 1000:.3f}) mm")
+        missing = [m for m in self.models() if m not in run.models]
+        if missing:
+            parts.append("not run (need a compliant carcass): " + ", ".join(missing))
+        return " · ".join(parts) if math.isfinite(s_bar) else ""
