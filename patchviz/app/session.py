@@ -486,6 +486,7 @@ class ClientSession:
                 return
             self.scenario = scn
             self._sync_controls()
+            self.transient.sync_from(scn)
             self._set_camera()
             self._submit(False)
 

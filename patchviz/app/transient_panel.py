@@ -63,7 +63,9 @@ class TransientPanel:
         with tab:
             h["on"] = gui.add_checkbox("Transient mode", False)
             with gui.add_folder("Input and initial condition"):
-                gui.add_markdown("Input: a step at s = 0 to the slips of the *Explore* tab.")
+                self._input_note = gui.add_markdown(
+                    "Input: a step at s = 0 to the slips of the *Explore* tab (or the preset's input table)."
+                )
                 h["initial"] = gui.add_dropdown(
                     "Initial condition", INITIAL_LABELS, initial_value=INITIAL_LABELS[0]
                 )
@@ -140,6 +142,8 @@ class TransientPanel:
             t["initial"] = "steady"
             t["initial_slip"] = {"sigma_x": float(h["sx0"].value), "sigma_y": float(h["sy0"].value),
                                  "phi": float(h["phi0"].value)}  # fmt: skip
+        if base.transient is not None and base.transient.input is not None:
+            t["input"] = base.transient.input  # a preset's input program stays
         d["transient"] = t
         return scenario_from_dict(d)
 
@@ -147,6 +151,28 @@ class TransientPanel:
         if not self.on:
             return TransientRequest(False, None, 0.0)
         return TransientRequest(True, self.transient_scenario(base), float(self.h["s_bar"].value))
+
+    def sync_from(self, scn: Scenario) -> None:
+        """Set the transient controls from a scenario's [transient] section (e.g. a preset);
+        without one, the transient mode is switched off."""
+        h, tr = self.h, scn.transient
+        with self.session.syncing():
+            h["on"].value = tr is not None
+            if tr is not None:
+                length = min(max(tr.distance / (2.0 * scn.tyre.a), 0.5), 8.0)
+                h["length"].value = length
+                h["s_bar"].max = length
+                h["s_bar"].value = 0.0
+                for m in MODEL_LABELS:
+                    h[f"m_{m}"].value = m in tr.models
+                steady = tr.initial == "steady" and tr.initial_slip is not None
+                h["initial"].value = INITIAL_LABELS[1] if steady else INITIAL_LABELS[0]
+                if steady:
+                    i0 = tr.initial_slip
+                    for key, v in (("sx0", i0.sigma_x), ("sy0", i0.sigma_y), ("phi0", i0.phi)):
+                        lo, hi = h[key].min, h[key].max
+                        h[key].value = min(max(float(v), lo), hi)
+        self._update_visibility()
 
     def _update_visibility(self) -> None:
         steady = self.h["initial"].value == INITIAL_LABELS[1]
