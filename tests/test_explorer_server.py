@@ -267,3 +267,22 @@ def test_transient_mode_scrub_step_play_and_recompute_only_on_input(app):
         assert session.last_run.scenario.transient.distance == pytest.approx(2.0 * a2)
     finally:
         c.close()
+
+
+def test_transient_input_programs_ramp_and_sine(app):
+    c, session = connect(app)
+    try:
+        c.set_gui_value(slider(c, "Transient mode").uuid, True)
+        assert c.wait_for(lambda: session.last_run is not None, timeout=TIMEOUT)
+        c.set_gui_value(slider(c, "Input program").uuid, "ramp")
+        assert c.wait_for(lambda: session.last_run.scenario.transient.input is not None, timeout=TIMEOUT)
+        settle(c, session)
+        inp = session.last_run.scenario.transient.input
+        assert inp["s"] == [0.0, pytest.approx(2 * session.scenario.tyre.a)] and inp["sigma_y"] == [0.0, 0.1]
+        c.set_gui_value(slider(c, "Input program").uuid, "sine")
+        assert c.wait_for(lambda: len(session.last_run.scenario.transient.input["s"]) > 2, timeout=TIMEOUT)
+        settle(c, session)
+        fy = session.last_run.models["full_contact_patch"]["Fy"]
+        assert fy.min() < -100.0 and fy.max() > 100.0  # the force follows the sine both ways
+    finally:
+        c.close()

@@ -36,6 +36,8 @@ MODEL_LABELS = {
 }
 NEEDS_COMPLIANT = ("scp_full", "scp_semi", "scp_linear")
 INITIAL_LABELS = ("undeformed", "steady state of the initial slips")
+PROGRAM_LABELS = ("step at s = 0", "ramp", "sine")
+SINE_SAMPLES = 241
 PLAY_DT = 0.05  # s between playback frames
 
 
@@ -64,8 +66,13 @@ class TransientPanel:
             h["on"] = gui.add_checkbox("Transient mode", False)
             with gui.add_folder("Input and initial condition"):
                 self._input_note = gui.add_markdown(
-                    "Input: a step at s = 0 to the slips of the *Explore* tab (or the preset's input table)."
+                    "Input: the slips of the *Explore* tab as a step at s = 0, a ramp from 0, or a sine of "
+                    "that amplitude (a preset may bring its own input table)."
                 )
+                h["program"] = gui.add_dropdown(
+                    "Input program", PROGRAM_LABELS, initial_value=PROGRAM_LABELS[0]
+                )
+                h["scale"] = gui.add_slider("ramp length or wavelength s/2a (-)", 0.1, 4.0, 0.05, 1.0)
                 h["initial"] = gui.add_dropdown(
                     "Initial condition", INITIAL_LABELS, initial_value=INITIAL_LABELS[0]
                 )
@@ -93,7 +100,8 @@ class TransientPanel:
                 for k in ("Fx", "Fy", "Mz")
             }  # fmt: skip
             self._plot_sig: dict[str, Any] = {}
-        for name in ("on", "initial", "sx0", "sy0", "phi0", "length", *(f"m_{m}" for m in MODEL_LABELS)):
+        for name in ("on", "program", "scale", "initial", "sx0", "sy0", "phi0", "length",
+                     *(f"m_{m}" for m in MODEL_LABELS)):  # fmt: skip
             h[name].on_update(self._changed)
         h["s_bar"].on_update(self._scrubbed)
         h["play"].on_click(lambda _: self.toggle_play())
@@ -142,10 +150,28 @@ class TransientPanel:
             t["initial"] = "steady"
             t["initial_slip"] = {"sigma_x": float(h["sx0"].value), "sigma_y": float(h["sy0"].value),
                                  "phi": float(h["phi0"].value)}  # fmt: skip
-        if base.transient is not None and base.transient.input is not None:
+        program = h["program"].value
+        if program != PROGRAM_LABELS[0]:
+            t["input"] = self._program_table(
+                base, program, float(h["scale"].value) * 2.0 * base.tyre.a, t["distance"]
+            )
+        elif base.transient is not None and base.transient.input is not None:
             t["input"] = base.transient.input  # a preset's input program stays
         d["transient"] = t
         return scenario_from_dict(d)
+
+    @staticmethod
+    def _program_table(
+        base: Scenario, program: str, length: float, distance: float
+    ) -> dict[str, list[float]]:
+        """[transient.input] for a ramp (0 at s = 0 to the slips at s = length) or a sine
+        (amplitude = the slips, wavelength = length), in the keys of the scenario's slips."""
+        values = dict(base.slip.values) or {"sigma_y": 0.0}
+        if program == PROGRAM_LABELS[1]:
+            return {"s": [0.0, length], **{k: [0.0, float(v)] for k, v in values.items()}}
+        s_ = np.linspace(0.0, max(length, distance), SINE_SAMPLES)
+        w = np.sin(2.0 * np.pi * s_ / length)
+        return {"s": s_.tolist(), **{k: (float(v) * w).tolist() for k, v in values.items()}}
 
     def request(self, base: Scenario) -> TransientRequest:
         if not self.on:
@@ -178,6 +204,7 @@ class TransientPanel:
         steady = self.h["initial"].value == INITIAL_LABELS[1]
         for k in ("sx0", "sy0", "phi0"):
             self.h[k].visible = steady
+        self.h["scale"].visible = self.h["program"].value != PROGRAM_LABELS[0]
         for p in self.plots.values():
             p.visible = self.on
 
