@@ -252,7 +252,12 @@ class TransientPanel:
         if not self.on:
             return
         self._playing = not self._playing
-        if self._playing and (self._play_thread is None or not self._play_thread.is_alive()):
+        if not self._playing:
+            t = self._play_thread
+            if t is not None and t is not threading.current_thread():
+                t.join(timeout=1.0)  # the timeline stops before this returns
+            return
+        if self._play_thread is None or not self._play_thread.is_alive():
             if float(self.h["s_bar"].value) >= float(self.h["s_bar"].max) - 1e-9:
                 self._set_s_bar(0.0)
             self._play_thread = threading.Thread(target=self._play_loop, daemon=True, name="patchviz-play")
@@ -262,6 +267,8 @@ class TransientPanel:
         last = time.monotonic()
         while self._playing and not self.session._closed:
             time.sleep(PLAY_DT)
+            if not self._playing:  # paused while asleep: leave the timeline where it is
+                break
             now = time.monotonic()
             v = float(self.h["s_bar"].value) + float(self.h["speed"].value) * (now - last)
             last = now

@@ -64,13 +64,19 @@ Numerics outside the book's domain (inactive inside it):
   gives the full-sliding force. A trajectory driven onto the circle (possible for σ above the
   bound of Example 6.2.1) therefore slides along it with the multiplier ρ >= σcr that cancels the
   outward radial part of dF/ds (ρ = F̂ᵀC′σ/(F̂ᵀC′F̂) in theoretical slips, a scalar root in the
-  others); its equilibrium is the brush steady state F = μFz σ/|σ| (3.32a). The rhs is
-  continuous except at the arrival on the circle.
-* Non-smooth switches (arrival at the friction limit in the two-regime model, onset of full
-  sliding in the full-nonlinear SCP, kinks and jumps of the input program) stop the integration
-  with terminal events of solve_ivp or at the program's breakpoints and restart it there, so no
-  step straddles a switch; after an arrival the event is re-armed only once the trajectory is back
-  inside by a hysteresis of 1e-6 (no chattering).
+  others); its equilibrium is the brush steady state F = μFz σ/|σ| (3.32a). Full sliding ends
+  (event "release") when the partial-sliding flow turns inwards at ``TwoRegime.RELEASE_GAP`` =
+  1e-6 inside the circle: (6.52) has an infinite slope on the circle, so the exact release is a
+  grazing, infinitely stiff boundary layer; restarting 1e-6 μFz inside removes it.
+* Switches: the arrival on the friction circle and the release (two-regime) are terminal events
+  of solve_ivp, where the integration is restarted in the other mode; kinks and jumps of the
+  input are program breakpoints; the onset of full sliding in the full-nonlinear SCP (|σ′| = σcr,
+  where its rhs stays continuous) is only recorded. The default max_step, half the shortest
+  relaxation length, keeps a step from spanning two switches.
+
+Other findings: in Example 6.2.2 the moment couples into the lateral dynamics, so the linear
+two-regime Fy(s) relaxes with two modes (0.178 m and 0.045 m for Table 6.1), not with
+λ′σy = 0.2 m of (6.55); Fx is exactly exponential with λ′σx.
 """
 
 from __future__ import annotations
@@ -483,12 +489,9 @@ def translational_stiffness(params: TyreParams, sigma_x: Any, sigma_y: Any) -> n
     # ellipse: radial/tangential decomposition of Ft = f(σ) σ̂
     h = 1e-6 * scr
     m = sig.reshape(-1)
-    fp = (
-        np.asarray(closed.translational(params, m + h, 0.0).Fx)
-        - np.asarray(closed.translational(params, m - h, 0.0).Fx)
-    ) / (2.0 * h)
-    f = np.asarray(closed.translational(params, m, 0.0).Fx)
-    fp, f = fp.reshape(sig.shape), f.reshape(sig.shape)
+    Fx = np.asarray(closed.translational(params, np.concatenate([m + h, m - h, m]), 0.0).Fx)  # one call
+    fp = ((Fx[: m.size] - Fx[m.size : 2 * m.size]) / (2.0 * h)).reshape(sig.shape)
+    f = Fx[2 * m.size :].reshape(sig.shape)
     t = np.where(sig > 1e-9 * scr, f / safe, Cs)  # f(σ)/σ -> Cσ at the origin
     C[..., 0, 0] = fp * hx**2 + t * (1.0 - hx**2)
     C[..., 1, 1] = fp * hy**2 + t * (1.0 - hy**2)
@@ -926,6 +929,10 @@ class TransientModel(ABC):
         """Typical magnitude of each state component (for the absolute tolerances)."""
 
     @abstractmethod
+    def length_scale(self) -> float:
+        """Shortest relaxation length of the model, m (sets the default max_step of simulate)."""
+
+    @abstractmethod
     def rhs(self, s: float, state: np.ndarray, program: SlipProgram) -> np.ndarray:
         """dstate/ds at s (m)."""
 
@@ -943,12 +950,25 @@ class TransientModel(ABC):
     ) -> np.ndarray:
         """Undeformed initial state (forces None), or the state carrying the given (Fx, Fy, Mz)."""
 
-    def switch_functions(self) -> dict[str, Callable[[float, np.ndarray], float]]:
-        """Event functions g(s, state), < 0 before a non-smooth switch of the rhs at g = 0."""
-        return {}
+    #: Hybrid mode of the model (e.g. "full_sliding"), set by :func:`simulate` through
+    #: :meth:`start` and :meth:`on_switch`; None lets ``rhs`` decide from the state alone.
+    mode: str | None = None
+    #: Names of the events the model may report.
+    event_names: tuple[str, ...] = ()
 
-    def on_switch(self, name: str, s: float, state: np.ndarray) -> np.ndarray:
-        """The state to restart from after the switch ``name`` at s (m); unchanged by default."""
+    def events(
+        self, program: SlipProgram
+    ) -> list[tuple[str, Callable[[float, np.ndarray], float], float, bool]]:
+        """Events (name, g(s, state), direction, terminal) of the current mode: a terminal event is
+        a non-smooth switch of the rhs (simulate restarts there), the others are only recorded."""
+        return []
+
+    def start(self, s: float, state: np.ndarray, program: SlipProgram) -> None:
+        """Set the hybrid mode for an integration starting from (s, state)."""
+        self.mode = None
+
+    def on_switch(self, name: str, s: float, state: np.ndarray, program: SlipProgram) -> np.ndarray:
+        """Update the mode after the terminal event ``name`` at s (m); the state to restart from."""
         return state
 
     def check_program(self, program: SlipProgram, s: np.ndarray) -> None:
@@ -1027,6 +1047,10 @@ class _SingleContactPoint(TransientModel):
     def state_scale(self) -> np.ndarray:
         s = self.params.sigma_cr if math.isfinite(self.params.sigma_cr) else 0.1
         return np.array([s, s])
+
+    def length_scale(self) -> float:
+        """min(λσx, λσy) of (6.13), m."""
+        return float(np.min(np.diag(self.Lambda)))
 
     def check_program(self, program: SlipProgram, s: np.ndarray) -> None:
         super().check_program(program, s)
@@ -1163,16 +1187,27 @@ class SingleContactPointFull(_SingleContactPoint):
             2
         )
 
-    def switch_functions(self) -> dict[str, Callable[[float, np.ndarray], float]]:
-        """|σ′| = σcr: onset of full sliding of the translational brush model (3.32)."""
-        if not isinstance(self.steady, _TranslationalSteady) or math.isinf(self.params.mu):
-            return {}
+    @property
+    def event_names(self) -> tuple[str, ...]:  # type: ignore[override]
+        return ("full_sliding",) if self._translational else ()
+
+    @property
+    def _translational(self) -> bool:
+        return isinstance(self.steady, _TranslationalSteady) and math.isfinite(self.params.mu)
+
+    def events(
+        self, program: SlipProgram
+    ) -> list[tuple[str, Callable[[float, np.ndarray], float], float, bool]]:
+        """|σ′| = σcr, onset of full sliding of the brush model (3.32) (recorded, the rhs is
+        continuous there)."""
+        if not self._translational:
+            return []
 
         def full_sliding(s: float, y: np.ndarray) -> float:
             a, b = self._theoretical(y)
             return float(np.hypot(a, b)) / self.params.sigma_cr - 1.0
 
-        return {"full_sliding": full_sliding}
+        return [("full_sliding", full_sliding, 1.0, False)]
 
 
 class SingleContactPointSemi(_SingleContactPoint):
@@ -1225,15 +1260,18 @@ class SingleContactPointLinear(_SingleContactPoint):
     def initial_state(
         self, program: SlipProgram | None = None, forces: Sequence[float] | None = None
     ) -> np.ndarray:
+        """Zero, or the transient slips carrying the forces (Fx, Fy[, Mz]) (N) by the linear law."""
         if forces is None:
             return np.zeros(2)
         f = [float(v) for v in forces]
         if len(f) < 2:
             raise ValueError(f"forces = {forces!r} is not valid; valid: (Fx, Fy) or (Fx, Fy, Mz) in N, N·m")
+        p = self.params
         ph = float(program.at(0.0)[2]) if program is not None else 0.0
-        return np.array(
-            [f[0] / self.params.C_sigma_x, (f[1] - self.params.C_phi * ph) / self.params.C_sigma_y]
-        )
+        spin = p.C_phi * ph  # (3.14a)
+        if self.slips == "geometrical":
+            spin = (1.0 - p.eps_gamma) / p.Rr * p.C_phi * float(sl.camber_from_spin(ph, p.Rr, p.eps_gamma))
+        return np.array([f[0] / p.C_sigma_x, (f[1] - spin) / p.C_sigma_y])  # the linear law inverted
 
 
 # ---------------------------------------------------------------------------------- two-regime
@@ -1319,6 +1357,11 @@ class TwoRegime(TransientModel):
     @property
     def state_names(self) -> tuple[str, ...]:
         return ("Fx", "Fy") if self.kind == "translational" else ("Fx", "Fy", "Mz")
+
+    def length_scale(self) -> float:
+        """The shortest enhanced relaxation length (6.50), (6.55), m."""
+        lam = np.diag(enhanced_relaxation_lengths(self.params))
+        return float(np.min(lam[: self.n_state]))
 
     def state_scale(self) -> np.ndarray:
         F = self.params.mu * self.params.Fz if math.isfinite(self.params.mu) else self.params.Fz
@@ -1409,50 +1452,120 @@ class TwoRegime(TransientModel):
         return self.C  # (6.48), (6.60)
 
     def rhs(self, s: float, state: np.ndarray, program: SlipProgram) -> np.ndarray:
-        """dF/ds = C′(x − x̂(F)) (6.47), (6.51), (6.56), (6.59), (6.63); on the friction circle
-        (translational kind) without its outward radial part (see the module notes)."""
+        """dF/ds = C′(x − x̂(F)) (6.47), (6.51), (6.56), (6.59), (6.63); in full sliding (translational
+        kind, mode "full_sliding" while the flow at the release point is outward, or on/beyond the
+        circle with an outward flow otherwise) with σ̂ = ρ F/|F|, ρ >= σcr the multiplier of
+        |F| = μFz (see the module notes)."""
         F = np.asarray(state, dtype=float)
         M = self._matrix()
         v = M @ self._drive(s, F, program)
         if self.kind == "translational" and math.isfinite(self.params.mu):
             Ft = math.hypot(F[0], F[1])
-            if Ft >= self.params.mu * self.params.Fz:
+            if self.mode == "full_sliding":  # until the flow at the release point turns inwards
+                sliding = Ft > 0.0 and self._outward_rate(s, F, program) > 0.0
+            else:  # on or beyond the circle (a missed event) with an outward flow
+                sliding = Ft >= self.params.mu * self.params.Fz and float(F[:2] @ v) > 0.0
+            if sliding:
                 n = F[:2] / Ft
-                if float(n @ v) > 0.0:  # outward: full sliding, σ̂ = ρ n with ρ >= σcr
-                    rho = self._multiplier(s, F, program, n, M)
-                    v = M @ self._drive(s, F, program, np.array([rho * n[0], rho * n[1], 0.0]))
+                rho = self._multiplier(s, F, program, n, M)
+                v = M @ self._drive(s, F, program, np.array([rho * n[0], rho * n[1], 0.0]))
         return v
+
+    #: Relative gap 1 − |F|/μFz at which full sliding is released (the flow there turns inwards);
+    #: the slip function (6.52) has an infinite slope on the circle, so that the exact release is a
+    #: grazing, infinitely stiff boundary layer. Releasing 1e-6 inside moves F by 1e-6 μFz.
+    RELEASE_GAP = 1e-6
+
+    def _release_point(self, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Direction n = F/|F| and the state (1 − gap) μFz n where full sliding is released."""
+        Ft = math.hypot(F[0], F[1])
+        n = F[:2] / Ft if Ft > 0.0 else np.array([1.0, 0.0])
+        inner = np.asarray(F, dtype=float).copy()
+        inner[:2] = (1.0 - self.RELEASE_GAP) * self.params.mu * self.params.Fz * n
+        return n, inner
+
+    def _outward_rate(self, s: float, F: np.ndarray, program: SlipProgram) -> float:
+        """n·dF/ds (N/m) of the partial-sliding flow at the release point of the direction of F:
+        > 0 keeps full sliding."""
+        n, inner = self._release_point(F)
+        return float(n @ self._matrix() @ self._drive(s, inner, program))
+
+    @property
+    def event_names(self) -> tuple[str, ...]:  # type: ignore[override]
+        return ("friction_limit", "release") if self._limited else ()
+
+    @property
+    def _limited(self) -> bool:
+        return self.kind == "translational" and math.isfinite(self.params.mu)
+
+    def start(self, s: float, state: np.ndarray, program: SlipProgram) -> None:
+        """Mode "full_sliding" if the state is on the friction circle with an outward flow, else
+        "partial_sliding" (translational kind; None otherwise)."""
+        if not self._limited:
+            self.mode = None
+            return
+        F = np.asarray(state, dtype=float)
+        on = math.hypot(F[0], F[1]) >= (1.0 - 1e-9) * self.params.mu * self.params.Fz
+        self.mode = "full_sliding" if on and self._outward_rate(s, F, program) > 0.0 else "partial_sliding"
+
+    def events(
+        self, program: SlipProgram
+    ) -> list[tuple[str, Callable[[float, np.ndarray], float], float, bool]]:
+        """ "friction_limit": |Ft| reaches μFz, where (6.52) ends (partial -> full sliding);
+        "release": the flow at the circle turns inwards (full -> partial sliding)."""
+        if not self._limited:
+            return []
+        muFz = self.params.mu * self.params.Fz
+        if self.mode == "full_sliding":
+            scale = float(np.max(np.diag(self._matrix()))) * self.params.sigma_cr
+
+            def release(s: float, y: np.ndarray) -> float:
+                return -self._outward_rate(s, y, program) / scale
+
+            return [("release", release, 1.0, True)]
+
+        def friction_limit(s: float, y: np.ndarray) -> float:
+            return float(math.hypot(y[0], y[1])) / muFz - 1.0
+
+        return [("friction_limit", friction_limit, 1.0, True)]
 
     def _multiplier(
         self, s: float, F: np.ndarray, program: SlipProgram, n: np.ndarray, M: np.ndarray
     ) -> float:
-        """ρ >= σcr with n·dF/ds = −(|F| − μFz) Cmax/Cσ for σ̂ = ρ n (the full-sliding branch of
-        the slip function): zero radial rate on the circle, plus a gentle pull over the shortest
-        enhanced relaxation length against the integrator's drift off it."""
+        """ρ with n·dF/ds = −(|F| − μFz) Cmax/Cσ for σ̂ = ρ n (the full-sliding branch of the slip
+        function, ρ >= σcr): zero radial rate on the circle, plus a gentle pull over the shortest
+        enhanced relaxation length against the integrator's drift off it. ρ is kept >= the slip of
+        the release point (slightly below σcr) until the release event."""
         scr = self.params.sigma_cr
         muFz = self.params.mu * self.params.Fz
         pull = (math.hypot(F[0], F[1]) - muFz) * float(np.max(np.diag(M))) / self.params.C_sigma
+        lo = float(np.hypot(*self._slip(self._release_point(F)[1])[:2]))  # |σ̂| at the release point
         if self.slips == "theoretical":
             sx, sy, _ = (float(v) for v in program.at(s))
-            return max((float(n @ M @ np.array([sx, sy])) + pull) / float(n @ M @ n), scr)  # n·C′(σ − ρn)
+            return max((float(n @ M @ np.array([sx, sy])) + pull) / float(n @ M @ n), lo)  # n·C′(σ − ρn)
 
         def f(rho: float) -> float:
             return float(n @ M @ self._drive(s, F, program, np.array([rho * n[0], rho * n[1], 0.0]))) + pull
 
+        if f(lo) <= 0.0:
+            return lo
         hi_cap = (1.0 - 1e-12) / n[0] if n[0] > 0.0 else math.inf  # σ̂x < 1 for κ̂ (1.9)
-        lo, hi = scr, min(2.0 * scr, 0.5 * (scr + hi_cap))
+        hi = min(2.0 * scr, 0.5 * (scr + hi_cap))
         while f(hi) > 0.0:  # f decreases with ρ (κ̂ grows along n)
             lo, hi = hi, min(2.0 * hi, 0.5 * (hi + hi_cap))
         return float(brentq(f, lo, hi, xtol=1e-15, rtol=1e-13))
 
-    def on_switch(self, name: str, s: float, state: np.ndarray) -> np.ndarray:
-        """At the arrival on the friction circle, put the state on it (by 1e-12 outside, so that
-        the sliding branch applies from the first step)."""
+    def on_switch(self, name: str, s: float, state: np.ndarray, program: SlipProgram) -> np.ndarray:
+        """Arrival on the friction circle: mode "full_sliding", the state put exactly on the circle;
+        release: mode "partial_sliding" from the release point (``RELEASE_GAP`` inside)."""
+        F = np.asarray(state, dtype=float).copy()
         if name == "friction_limit":
-            F = np.asarray(state, dtype=float).copy()
-            F[:2] *= (1.0 + 1e-12) * self.params.mu * self.params.Fz / math.hypot(F[0], F[1])
-            return F
-        return state
+            F[:2] *= self.params.mu * self.params.Fz / math.hypot(F[0], F[1])
+            self.mode = "full_sliding"
+        elif name == "release":
+            F = self._release_point(F)[1]
+            self.mode = "partial_sliding"
+        return F
 
     def outputs(self, s: Any, state: np.ndarray, program: SlipProgram) -> tuple[np.ndarray, ...]:
         sx, sy, ph = program.at(s)
@@ -1484,17 +1597,6 @@ class TwoRegime(TransientModel):
         if f.size < self.n_state:
             raise ValueError(f"forces = {forces!r} is not valid; valid: {self.state_names} in N, N·m")
         return f[: self.n_state]
-
-    def switch_functions(self) -> dict[str, Callable[[float, np.ndarray], float]]:
-        """|Ft| = μFz: arrival at the friction circle, where (6.52) ends."""
-        if self.kind != "translational" or math.isinf(self.params.mu):
-            return {}
-        muFz = self.params.mu * self.params.Fz
-
-        def friction_limit(s: float, y: np.ndarray) -> float:
-            return float(math.hypot(y[0], y[1])) / muFz - 1.0
-
-        return {"friction_limit": friction_limit}
 
 
 _MODEL_CLASSES: dict[str, type[TransientModel]] = {
@@ -1616,7 +1718,7 @@ def simulate(
     method: str = "LSODA",
     rtol: float = 1e-8,
     atol: float | Sequence[float] | None = None,
-    max_step: float = math.inf,
+    max_step: float | None = None,
     **options: Any,
 ) -> ModelResult:
     """Integrate a Chapter 6 model over 0 <= s <= distance with :func:`scipy.integrate.solve_ivp`.
@@ -1632,7 +1734,8 @@ def simulate(
         or a dict {"Fx", "Fy"[, "Mz"]} of initial forces (N, N·m).
     method : "LSODA" (default), "RK45", "BDF" or "Radau".  rtol : relative tolerance (> 0).
     atol : absolute tolerance (scalar or per state); default 1e-3·rtol times the state scale
-        (σcr for slips, μFz for forces, μFz·a for the moment).  max_step : m (> 0).
+        (σcr for slips, μFz for forces, μFz·a for the moment).  max_step : m (> 0); default half
+        the model's shortest relaxation length, so that no step spans two switch events.
     options : model options (``slips``, ``steady``, ``slip_function``, ``stiffness_floor``,
         ``n_xi``, ``n_eta``); ``steady="auto"`` picks the translational closed
         form only if the program has ϕ = 0 on the output grid and its breakpoints.
@@ -1648,7 +1751,6 @@ def simulate(
         raise ValueError(f"n_out = {n_out!r} is not valid; valid range: an integer >= 2")
     _check_choice("method", method, METHODS)
     rt = _check_positive("rtol", rtol)
-    ms = _check_positive("max_step", max_step, "m", allow_inf=True)
     s_out = np.linspace(0.0, dist, int(n_out))
     bps = np.array([b for b in program.breakpoints if 0.0 < b < dist])
     s_check = np.unique(np.concatenate([s_out, bps, np.nextafter(bps, np.inf)]))
@@ -1658,6 +1760,7 @@ def simulate(
             if np.any(program.at(s_check)[2] != 0.0):
                 opts["steady"] = "numerical"  # spin: the translational closed form does not apply
     model = make_model(model_name, params, **opts)
+    ms = 0.5 * model.length_scale() if max_step is None else _check_positive("max_step", max_step, "m", True)
     model.check_program(program, s_check)
     y0 = _initial_vector(model, program, initial)
     scale = model.state_scale()
@@ -1671,36 +1774,27 @@ def simulate(
     def fun(s: float, y: np.ndarray) -> np.ndarray:
         return model.rhs(s, y, program)
 
-    switches = model.switch_functions()
-    names = list(switches)
-    hyst = 1e-6
-    armed = {n: switches[n](0.0, y0) < 0.0 for n in names}
-    hits: dict[str, list[float]] = {n: [] for n in names}
+    hits: dict[str, list[float]] = {n: [] for n in model.event_names}
     pieces: list[tuple[float, float, Any]] = []
     nodes = np.concatenate([[0.0], bps, [dist]])
     y = np.asarray(y0, dtype=float)
     tiny = 1e-12 * dist
+    model.start(0.0, y, program)
     for a, b in zip(nodes[:-1], nodes[1:]):
         s0 = float(a)
+        stalls = 0
         for _ in range(100_000):
             if s0 >= b - tiny:
                 break
+            evlist = model.events(program) if stalls < 5 else []
             evs = []
-            for n in names:
-                g = switches[n]
-                if armed[n]:  # arrival: g crosses 0 upwards
+            for _, g, direction, terminal in evlist:
 
-                    def ev(s: float, yy: np.ndarray, g: Callable[..., float] = g) -> float:
-                        return g(s, yy)
+                def ev(s: float, yy: np.ndarray, g: Callable[[float, np.ndarray], float] = g) -> float:
+                    return g(s, yy)
 
-                    ev.direction = 1.0  # type: ignore[attr-defined]
-                else:  # re-arm once back below -hyst
-
-                    def ev(s: float, yy: np.ndarray, g: Callable[..., float] = g) -> float:
-                        return g(s, yy) + hyst
-
-                    ev.direction = -1.0  # type: ignore[attr-defined]
-                ev.terminal = True  # type: ignore[attr-defined]
+                ev.direction = direction  # type: ignore[attr-defined]
+                ev.terminal = terminal  # type: ignore[attr-defined]
                 evs.append(ev)
             sol = solve_ivp(
                 fun, (s0, float(b)), y, method=method, dense_output=True, events=evs or None,
@@ -1709,14 +1803,23 @@ def simulate(
             if not sol.success:
                 raise RuntimeError(f"{model_name}: solve_ivp failed at s = {sol.t[-1]:.6g} m: {sol.message}")
             pieces.append((s0, float(sol.t[-1]), sol.sol))
+            for k, (name, _, _, terminal) in enumerate(evlist):
+                if not terminal:
+                    hits.setdefault(name, []).extend(float(v) for v in sol.t_events[k])
             if sol.status == 1:
-                s_e, i = min((float(te[0]), i) for i, te in enumerate(sol.t_events) if te.size)
-                n = names[i]
-                y = np.asarray(sol.y_events[i][0], dtype=float)
-                if armed[n]:
-                    hits[n].append(s_e)
-                    y = np.asarray(model.on_switch(n, s_e, y), dtype=float)
-                armed[n] = not armed[n]
+                s_e, k = min(
+                    (float(sol.t_events[k][0]), k)
+                    for k, e in enumerate(evlist)
+                    if e[3] and sol.t_events[k].size
+                )
+                name = evlist[k][0]
+                hits.setdefault(name, []).append(s_e)
+                y = np.asarray(
+                    model.on_switch(name, s_e, np.asarray(sol.y_events[k][0], dtype=float), program)
+                )
+                stalls = stalls + 1 if s_e - s0 <= 1e-9 * dist else 0
+                if stalls >= 5:  # a switch chattering in place: continue with the state-based rhs
+                    model.mode = None
                 s0 = s_e
             else:
                 y = np.asarray(sol.y[:, -1], dtype=float)
