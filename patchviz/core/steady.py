@@ -45,6 +45,27 @@ except ImportError as exc:  # pragma: no cover
 EQUATIONS = ("2.2a", "2.2b", "2.3", "2.5", "2.24a", "2.24b", "3.10", "3.11", "3.12", "3.19")
 
 
+@njit(cache=True, nogil=True)
+def aniso_return_lambda(tx, ty, kx, ky, lim):  # pragma: no cover
+    """λ >= 0 with |K (I + λK)⁻¹ u_trial| = μqz: the exact return mapping (2.2b)/(2.3) for an
+    anisotropic tread K = diag(kx, ky). Newton on F(λ) = 1/|K u(λ)| − 1/(μqz), which is linear
+    in λ for an isotropic tread and nearly so otherwise. Shared by the steady and transient
+    kernels."""
+    lam = 0.0
+    for _ in range(60):
+        dx = 1.0 + lam * kx
+        dy = 1.0 + lam * ky
+        gx = kx * tx / dx
+        gy = ky * ty / dy
+        r = math.sqrt(gx * gx + gy * gy)
+        dr = -(gx * gx * kx / dx + gy * gy * ky / dy) / r
+        step = (1.0 / r - 1.0 / lim) / (-dr / (r * r))
+        lam -= step
+        if abs(step) <= 1e-14 * abs(lam):
+            break
+    return lam
+
+
 @njit(cache=True, fastmath=False, nogil=True)
 def _march(
     sx, sy, ph, kx, ky, mu, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out, row_o
@@ -110,20 +131,7 @@ def _march(
                         ux = 0.0
                         uy = 0.0
                     else:
-                        # Newton on F(λ) = 1/|K u(λ)| − 1/(μqz), u(λ) = (I + λK)⁻¹ u_trial:
-                        # F is linear in λ for an isotropic tread, nearly so otherwise
-                        lam = 0.0
-                        for _ in range(60):
-                            dx = 1.0 + lam * kx
-                            dy = 1.0 + lam * ky
-                            gx = kx * tx / dx
-                            gy = ky * ty / dy
-                            r = math.sqrt(gx * gx + gy * gy)
-                            dr = -(gx * gx * kx / dx + gy * gy * ky / dy) / r
-                            step = (1.0 / r - 1.0 / lim) / (-dr / (r * r))
-                            lam -= step
-                            if abs(step) <= 1e-14 * abs(lam):
-                                break
+                        lam = aniso_return_lambda(tx, ty, kx, ky, lim)
                         ux = tx / (1.0 + lam * kx)
                         uy = ty / (1.0 + lam * ky)
                     vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj  # |v̄s|, (3.10)

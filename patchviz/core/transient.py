@@ -85,7 +85,7 @@ from . import pressure
 from .grid import PatchGrid, make_grid, strip_loads, validate_grid
 from .params import TyreParams
 from .result import Edge, Fields, outline_edges
-from .steady import adhesion_tolerance, march
+from .steady import adhesion_tolerance, aniso_return_lambda, march
 
 try:
     from numba import njit
@@ -535,24 +535,6 @@ def _resolve_grid(params: TyreParams, grid: Any, n_xi: int, n_eta: int) -> Trans
 
 # ============================================================================ compiled kernel
 @njit(cache=True, nogil=True)
-def _aniso_lambda(tx, ty, kx, ky, lim):  # pragma: no cover
-    """λ >= 0 with |K (I + λK)⁻¹ u_trial| = μqz (exact return mapping (2.2b)/(2.3), anisotropic K)."""
-    lam = 0.0
-    for _ in range(60):
-        dx = 1.0 + lam * kx
-        dy = 1.0 + lam * ky
-        gx = kx * tx / dx
-        gy = ky * ty / dy
-        r = math.sqrt(gx * gx + gy * gy)
-        dr = -(gx * gx * kx / dx + gy * gy * ky / dy) / r
-        step = (1.0 / r - 1.0 / lim) / (-dr / (r * r))
-        lam -= step
-        if abs(step) <= 1e-14 * abs(lam):
-            break
-    return lam
-
-
-@njit(cache=True, nogil=True)
 def _pass(
     sx_, sy_, dx_, dy_, kx, ky, mu, tol, h, xL, eta, width, xi, nfull, dl, qz,
     ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, res,
@@ -677,7 +659,7 @@ def _pass(
                         t_yx = t_xy
                         t_yy = fr * (1.0 - ny_ * ny_)
                 else:
-                    lam = _aniso_lambda(tx, ty, kx, ky, lim)
+                    lam = aniso_return_lambda(tx, ty, kx, ky, lim)
                     mx = 1.0 / (1.0 + lam * kx)
                     my = 1.0 / (1.0 + lam * ky)
                     ux = tx * mx
