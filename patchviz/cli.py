@@ -241,7 +241,8 @@ def format_transient_table(scn: Scenario, d: dict[str, Any]) -> str:
     """Readable summary of a transient run: the forces at a few travelled distances per model."""
     s = d["s"]
     picks = sorted({0, len(s) // 4, len(s) // 2, (3 * len(s)) // 4, len(s) - 1})
-    lines = [f"{scn.title}  [{scn.meta.get('reference', '')}]".rstrip(" []"),
+    ref = scn.meta.get("reference", "")
+    lines = [f"{scn.title}  [{ref}]" if ref else scn.title,
              f"  transient over {d['distance']:g} m, initial condition: {d['initial']}", ""]  # fmt: skip
     for name, out in d["models"].items():
         lines.append(f"  {name}")
