@@ -148,12 +148,7 @@ def _march(
                 pqy = ky * py
                 xp = x + hj
                 pm = xp * pqy - et * pqx
-                if a0 and a1:
-                    radh += 1.0
-                    rfx += 0.5 * (pqx + qx)
-                    rfy += 0.5 * (pqy + qy)
-                    rmz += 0.5 * (pm + mq)
-                elif a0:
+                if a0 and not a1:
                     t = e_prev / (e_prev - e)
                     radh += t
                     kqx = pqx + t * (kx * tx - pqx)
@@ -162,8 +157,10 @@ def _march(
                     rfx += 0.5 * (t * (pqx + kqx) + (1.0 - t) * (kqx + qx))
                     rfy += 0.5 * (t * (pqy + kqy) + (1.0 - t) * (kqy + qy))
                     rmz += 0.5 * (t * (pm + km) + (1.0 - t) * (km + mq))
-                else:
-                    if a1:
+                else:  # no sliding edge inside the cell: plain trapezoid
+                    if a0:
+                        radh += 1.0
+                    elif a1:
                         radh += 1.0 - e_prev / (e_prev - e)
                     rfx += 0.5 * (pqx + qx)
                     rfy += 0.5 * (pqy + qy)

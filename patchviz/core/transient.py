@@ -698,17 +698,7 @@ def _pass(
                 d_ex = cx * g_xx + cy * g_yx
                 d_ey = cx * g_xy + cy * g_yy
             # cell quadrature (2.24): trapezoid, split at a sliding edge (2.22) inside the cell
-            if a0 and a1:
-                radh += hc
-                rfx += 0.5 * hc * (pqx + qx)
-                rfy += 0.5 * hc * (pqy + qy)
-                rmz += 0.5 * hc * (pm + mq)
-                if jac:
-                    rjxx += 0.5 * hc * (p_qxx + d_qxx)
-                    rjxy += 0.5 * hc * (p_qxy + d_qxy)
-                    rjyx += 0.5 * hc * (p_qyx + d_qyx)
-                    rjyy += 0.5 * hc * (p_qyy + d_qyy)
-            elif a0:
+            if a0 and not a1:
                 den_t = pe - e
                 t = pe / den_t
                 radh += t * hc
@@ -735,8 +725,10 @@ def _pass(
                     rjxy += 0.5 * hc * ((pqx - qx) * dty + t * p_qxy + k_xy + (1.0 - t) * d_qxy)
                     rjyx += 0.5 * hc * ((pqy - qy) * dtx + t * p_qyx + k_yx + (1.0 - t) * d_qyx)
                     rjyy += 0.5 * hc * ((pqy - qy) * dty + t * p_qyy + k_yy + (1.0 - t) * d_qyy)
-            else:
-                if a1:
+            else:  # no sliding edge inside the cell: plain trapezoid
+                if a0:
+                    radh += hc
+                elif a1:
                     radh += (1.0 - pe / (pe - e)) * hc
                 rfx += 0.5 * hc * (pqx + qx)
                 rfy += 0.5 * hc * (pqy + qy)
