@@ -5,7 +5,8 @@ viser's markdown panels render no LaTeX, so the explorer shows the equations of 
 ``patchviz/static/equations/``: one PNG per equation set, a stable file name, transparent
 background, dark text at about 22 px, tightly cropped, each line with its equation number at the
 right as in the book. The script also writes ``index.json`` there, which maps every solver model
-("vanishing_sliding", "translational", "pure_spin", "lateral_spin", "numerical") and patch shape
+("vanishing_sliding", "translational", "pure_spin", "lateral_spin", "numerical", and the exact
+theory's "exact_closed_form", "exact_trajectories" of Ch. 5) and patch shape
 ("rectangular", "elliptical", "thin") to the images that apply; :mod:`patchviz.equations` reads it.
 
 The forms follow PHYSICS.md where the extracted book text is garbled or misses a result: the
@@ -389,6 +390,118 @@ SETS: tuple[EquationSet, ...] = (
             ),
         ),
     ),
+    # ------------------------------------------------------------------ exact theory (Ch. 5)
+    EquationSet(
+        "exact_closed_form",
+        "Exact theory (Ch. 5), vanishing sliding: steady state along the trajectories",
+        (
+            Line(
+                r"$\mathbf{u}_t^-(\mathbf{x}) = \mathbf{R}_{\varphi_\psi}\!\left(\Sigma(\mathbf{x})\right)"
+                r"\boldsymbol{\Psi}(\mathbf{x}) + \tilde{\mathbf{u}}_t(\mathbf{x})$",
+                ("5.16",),
+            ),
+            Line(
+                r"$\tilde{\mathbf{u}}_t(\mathbf{x}) = -\mathbf{A}_{\varphi_\psi}^{-1}\vsigma - \mathbf{x}"
+                r" + \mathbf{x}_{C_\psi},\qquad \mathbf{x}_{C_\psi} = \col{0}{-1/\varphi_\psi}$",
+                ("5.14",),
+            ),
+            Line(
+                r"$\Sigma(\mathbf{x}) = \dfrac{1}{\varphi_\gamma}\left[\arctan\dfrac{x}{y - 1/\varphi_\gamma}"
+                r" - \arctan\dfrac{x_0}{y_0 - 1/\varphi_\gamma}\right],\qquad "
+                r"\boldsymbol{\Psi}(\mathbf{x}) = -\tilde{\mathbf{u}}_t(\mathbf{x}_0)$",
+                ("5.17a", "5.17b"),
+            ),
+            Line(
+                r"$\mathbf{R}_{\varphi_\psi}(\Sigma) = e^{\mathbf{A}_{\varphi_\psi}\Sigma}$: rotation by "
+                r"$\varphi_\psi\Sigma$;  $\mathbf{x}_0$: where the trajectory through $\mathbf{x}$ "
+                r"entered the patch;  $\Sigma$: distance travelled since"
+            ),
+        ),
+    ),
+    EquationSet(
+        "exact_trajectories",
+        "Exact theory (Ch. 5): the deflection integrated along the trajectories",
+        (
+            Line(
+                r"$\dfrac{d\boldsymbol{\zeta}}{d\varsigma} = \mathbf{A}_{\varphi_\psi}\boldsymbol{\zeta}"
+                r" + \vsigma + \Aphi\,\mathbf{x}(\varsigma),\qquad "
+                r"\mathbf{A}_{\varphi_\psi} = \chi_\psi \Aphi = \mat{0 \quad\, -\varphi_\psi}"
+                r"{\varphi_\psi \qquad 0}$",
+                ("5.4c",),
+            ),
+            Line(r"$\boldsymbol{\zeta} = \mathbf{0}$ where the bristle enters the patch", ("5.2",)),
+            Line(
+                r"limited friction: $|\mathbf{q}_t| \leq \mu q_z$, sliding opposite to "
+                r"$\bar{\mathbf{v}}_s$ (return mapping at each step along the trajectory, Sect. 5.2)",
+                ("2.2a", "2.2b"),
+            ),
+        ),
+    ),
+    EquationSet(
+        "exact_kinematics",
+        "Exact theory: kinematics of the bristles with camber (Sect. 2.3.1)",
+        (
+            Line(
+                r"$\bar{\mathbf{v}}_t(\mathbf{x}) = \dfrac{d\mathbf{x}}{ds} = -\col{1}{0} + "
+                r"\mathbf{A}_{\varphi_\gamma}\mathbf{x},\qquad \mathbf{A}_{\varphi_\gamma} = "
+                r"\mat{0 \qquad \varphi_\gamma}{-\varphi_\gamma \quad\, 0}$",
+                ("2.12", "2.13b"),
+            ),
+            Line(
+                r"$\varphi = \varphi_\gamma + \varphi_\psi,\qquad \varphi_\gamma = "
+                r"\dfrac{(1 - \varepsilon_\gamma)\sin\gamma}{R_r}$",
+                ("1.7",),
+            ),
+            Line(
+                r"$x^2 + (y - 1/\varphi_\gamma)^2 = x_0^2 + (y_0 - 1/\varphi_\gamma)^2$: circles about "
+                r"$\mathbf{x}_{C_\gamma} = \col{0}{1/\varphi_\gamma}$",
+                ("5.15a", "5.10"),
+            ),
+            Line(r"admissible: $C_\gamma$ outside the patch, $|\varphi_\gamma|\, b < 1$", ("5.27",)),
+        ),
+    ),
+    EquationSet(
+        "exact_rect",
+        "Exact theory, rectangular patch: three leading edges and domains P1, P2, P3",
+        (
+            Line(
+                r"leading edges:  $x = a;\quad y = b\,\sgn\varphi_\gamma,\ x \in (0, a);\quad "
+                r"y = -b\,\sgn\varphi_\gamma,\ x \in (-a, 0)$",
+                ("5.30a", "5.30b", "5.30c"),
+            ),
+            Line(
+                r"$P_2: R_1^2 < \Gamma(\mathbf{x}) < R_2^2;\qquad P_3: R_3^2 < \Gamma(\mathbf{x}) < R_4^2,"
+                r"\ x < 0;\qquad P_1 = P \setminus (P_2 \cup P_3)$",
+                ("5.31a", "5.31b", "5.31c"),
+            ),
+            Line(
+                r"$\Gamma(\mathbf{x}) = x^2 + (y - 1/\varphi_\gamma)^2,\quad R_0 = a,\quad "
+                r"R_{1,3} = b\,\sgn\varphi_\gamma \mp 1/\varphi_\gamma,\quad R_{2,4}^2 = R_{1,3}^2 + R_0^2$",
+                ("5.32", "5.33"),
+            ),
+            Line(
+                r"$\Sigma_1(\mathbf{x}) = \dfrac{1}{\varphi_\gamma}\left["
+                r"\arctan\dfrac{x}{y - 1/\varphi_\gamma}"
+                r" + \arctan\dfrac{R_0}{\sqrt{\Gamma(\mathbf{x}) - R_0^2}}\,\sgn\varphi_\gamma\right]$",
+                ("5.37a",),
+            ),
+        ),
+    ),
+    EquationSet(
+        "exact_ellipse",
+        "Exact theory, elliptical patch: one leading edge while D-convex",
+        (
+            Line(
+                r"$x_0 = x_L(y_0) = a\sqrt{1 - y_0^2/b^2},\qquad a^2 \leq b\,(b + 1/|\varphi_\gamma|)$",
+                ("5.40a",),
+            ),
+            Line(
+                r"$y_0(\mathbf{x}) = \dfrac{1/\varphi_\gamma - \sgn\varphi_\gamma\sqrt{1/\varphi_\gamma^2 - "
+                r"(1 - a^2/b^2)\,(a^2 + 1/\varphi_\gamma^2 - \Gamma(\mathbf{x}))}}{1 - a^2/b^2}$",
+                ("5.43",),
+            ),
+        ),
+    ),
 )
 
 # Which images apply to each model of the solver (SteadyResult.model; "numerical" for the
@@ -416,7 +529,22 @@ MODELS: dict[str, dict[str, list[str]]] = {
         for shape, stiff in _COMMON.items()
     },
 }
-ALIASES = {"march": "numerical", "march-richardson": "numerical"}
+# the exact theory (Ch. 5): no thin tyre (the trajectories need a width)
+_EXACT = {"rectangular": "exact_rect", "elliptical": "exact_ellipse"}
+MODELS["exact_closed_form"] = {
+    shape: ["exact_closed_form", "exact_kinematics", geo, stiff]
+    for (shape, geo), stiff in zip(_EXACT.items(), ("stiffness_rect", "stiffness_ellipse"))
+}
+MODELS["exact_trajectories"] = {
+    shape: ["exact_trajectories", "exact_kinematics", "exact_closed_form", geo, "friction", "pressure"]
+    for shape, geo in _EXACT.items()
+}
+ALIASES = {
+    "march": "numerical",
+    "march-richardson": "numerical",
+    "exact-closed-form": "exact_closed_form",  # SteadyResult.model of the exact theory
+    "exact-trajectories": "exact_trajectories",
+}
 
 
 # ---------------------------------------------------------------------------------------- rendering

@@ -10,16 +10,16 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from .core import closed, slips
+from .core import closed, exact, slips
 from .core.grid import make_grid
 from .core.result import SteadyResult
 from .core.steady import solve_numerical
-from .scenario import Scenario, load_scenario
+from .scenario import THEORIES, Scenario, load_scenario
 
 METHODS = ("auto", "closed_form", "numerical")
 THEORETICAL_KEYS = ("sigma_x", "sigma_y", "phi", "phi_gamma", "phi_psi")
@@ -35,25 +35,48 @@ def _coerce(scenario: Scenario | str | os.PathLike | Mapping) -> Scenario:
 
 
 def _check_theory(scn: Scenario) -> None:
-    if scn.solve.theory != "classic":
-        raise ValueError(f"solve.theory = {scn.solve.theory!r} is not available; valid values: 'classic'")
+    if scn.solve.theory not in THEORIES:
+        raise ValueError(
+            f"solve.theory = {scn.solve.theory!r} is not available; valid values: {', '.join(THEORIES)}"
+        )
+    if scn.solve.theory == "exact":
+        exact.check_admissible(scn.tyre, scn.slip.phi_gamma)
 
 
 def _route(
-    scn: Scenario, sigma_x: Any, sigma_y: Any, phi: Any, method: str, fields: bool, richardson: bool = False
+    scn: Scenario,
+    sigma_x: Any,
+    sigma_y: Any,
+    phi: Any,
+    method: str,
+    fields: bool,
+    richardson: bool = False,
+    phi_gamma: Any = None,
 ) -> SteadyResult:
+    """Solve by the scenario's theory. ``phi`` is the total spin; the exact theory splits it into
+    ``phi_gamma`` (default: the scenario's camber spin) and ϕψ = ϕ − ϕγ."""
     if method not in METHODS:
         raise ValueError(f"solve.method = {method!r} is not valid; valid values: {', '.join(METHODS)}")
     params = scn.tyre
     n_xi, n_eta = scn.solve.grid
     grid = make_grid(params, n_xi, n_eta)
+    if scn.solve.theory == "exact":
+        pg = np.asarray(scn.slip.phi_gamma if phi_gamma is None else phi_gamma, dtype=float)
+        pp = np.asarray(phi, dtype=float) - pg
+        return exact.solve_exact(params, sigma_x, sigma_y, pg, pp, grid=grid, method=method, fields=fields)
+    res = None
     if method in ("auto", "closed_form"):
         try:
-            return closed.closed_form(params, sigma_x, sigma_y, phi, grid=grid if fields else None)
+            res = closed.closed_form(params, sigma_x, sigma_y, phi, grid=grid if fields else None)
         except ValueError:
             if method == "closed_form":
                 raise
-    return solve_numerical(params, sigma_x, sigma_y, phi, grid=grid, fields=fields, richardson=richardson)
+    if res is None:
+        res = solve_numerical(params, sigma_x, sigma_y, phi, grid=grid, fields=fields, richardson=richardson)
+    if phi_gamma is not None:  # the classic theory uses ϕ only; keep the split for the wheel and readouts
+        pg = np.broadcast_to(np.asarray(phi_gamma, dtype=float), np.shape(res.Fx)).copy()
+        res = replace(res, phi_gamma=pg, phi_psi=np.asarray(res.phi, dtype=float) - pg)
+    return res
 
 
 def solve(
@@ -71,7 +94,7 @@ def solve(
     scn = _coerce(scenario)
     _check_theory(scn)
     s = scn.slip
-    res = _route(scn, s.sigma_x, s.sigma_y, s.phi, method or scn.solve.method, fields)
+    res = _route(scn, s.sigma_x, s.sigma_y, s.phi, method or scn.solve.method, fields, phi_gamma=s.phi_gamma)
     _check_finite(res)
     return res
 
@@ -103,7 +126,8 @@ class SweepResult:
 
 
 def _theoretical_batch(scn: Scenario, overrides: dict[str, np.ndarray]) -> tuple[str, np.ndarray, ...]:
-    """Combine the scenario's slip spec with swept arrays and convert to theoretical slips."""
+    """Combine the scenario's slip spec with swept arrays and convert to theoretical slips:
+    (definition, σx, σy, ϕγ, ϕψ)."""
     spec = scn.slip
     keys = set(overrides)
     definition = spec.definition
@@ -165,19 +189,25 @@ def _theoretical_batch(scn: Scenario, overrides: dict[str, np.ndarray]) -> tuple
     def gang(name: str) -> np.ndarray:
         return np.deg2rad(v[name + "_deg"]) if name + "_deg" in v else g(name)
 
-    def spin() -> np.ndarray:
-        return v["phi"] if "phi" in v else g("phi_gamma") + g("phi_psi")
+    def spin() -> tuple[np.ndarray, np.ndarray]:
+        """(ϕγ, ϕψ). A swept total spin ϕ keeps the scenario's camber ratio χγ = ϕγ/ϕ (1.8) (pure
+        turn spin when the scenario has no spin); the classic theory only uses the sum."""
+        if "phi" in v:
+            total = spec.phi_gamma + spec.phi_psi
+            chi_g = spec.phi_gamma / total if total != 0.0 else 0.0
+            return chi_g * v["phi"], (1.0 - chi_g) * v["phi"]
+        return g("phi_gamma"), g("phi_psi")
 
     if definition == "theoretical":
-        return definition, g("sigma_x"), g("sigma_y"), spin()
+        return (definition, g("sigma_x"), g("sigma_y"), *spin())
     if definition == "practical":
         kappa_y = np.tan(gang("alpha")) if ("alpha" in v or "alpha_deg" in v) else g("kappa_y")
         sx, sy = slips.practical_to_theoretical(g("kappa_x"), kappa_y)
-        return definition, sx, sy, spin()
+        return (definition, sx, sy, *spin())
     sx, sy, pg, pp = slips.geometrical_to_theoretical(
         g("kappa_x"), gang("alpha"), gang("gamma"), g("phi_psi"), t.Rr, t.eps_gamma
     )
-    return definition, sx, sy, np.asarray(pg) + np.asarray(pp)
+    return definition, sx, sy, np.asarray(pg), np.asarray(pp)
 
 
 def sweep(
@@ -208,7 +238,13 @@ def sweep(
         raise ValueError(f"sweep key {unknown[0]!r} is not a slip key; valid keys: {', '.join(SWEEP_KEYS)}")
     vals = {}
     for k, a in arrays.items():
-        arr = np.asarray(a, dtype=float)
+        try:
+            arr = np.asarray(a, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            shown = repr(a) if len(repr(a)) <= 60 else repr(a)[:57] + "..."
+            raise ValueError(
+                f"sweep key {k} = {shown} is not an array of numbers; valid: a 1-D array"
+            ) from None
         if arr.ndim != 1 or arr.size == 0:
             raise ValueError(f"sweep key {k} must be a non-empty 1-D array, got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
@@ -218,9 +254,11 @@ def sweep(
         (k1, a1), (k2, a2) = vals.items()
         g1, g2 = np.meshgrid(a1, a2, indexing="ij")
         vals = {k1: g1, k2: g2}
-    definition, sx, sy, ph = _theoretical_batch(scn, vals)
-    sx, sy, ph = np.broadcast_arrays(sx, sy, ph)
-    res = _route(scn, sx, sy, ph, method or scn.solve.method, fields=False, richardson=richardson)
+    definition, sx, sy, pg, pp = _theoretical_batch(scn, vals)
+    sx, sy, pg, pp = np.broadcast_arrays(sx, sy, pg, pp)
+    res = _route(
+        scn, sx, sy, pg + pp, method or scn.solve.method, fields=False, richardson=richardson, phi_gamma=pg
+    )
     _check_finite(res)
     return SweepResult(inputs=vals, result=res, definition=definition)
 
@@ -242,15 +280,16 @@ def brush_model(
     """The scenario's steady-state brush model as ``model(σx, σy, ϕγ, ϕψ) -> (Fx, Fy, Mz)``.
 
     Vectorised over arrays (one batched solve per call); the classic theory depends on the total
-    spin ϕ = ϕγ + ϕψ only. This is the model signature of the stiffness functions of
-    :mod:`patchviz.core.slips` ((1.26), (1.31), (1.34)).
+    spin ϕ = ϕγ + ϕψ only, the exact theory (Ch. 5) on both. This is the model signature of the
+    stiffness functions of :mod:`patchviz.core.slips` ((1.26), (1.31), (1.34)).
     """
     scn = _coerce(scenario)
     _check_theory(scn)
     m = method or scn.solve.method
 
     def model(sx: Any, sy: Any, pg: Any, pp: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        r = _route(scn, sx, sy, np.asarray(pg, dtype=float) + np.asarray(pp, dtype=float), m, fields=False)
+        pg = np.asarray(pg, dtype=float)
+        r = _route(scn, sx, sy, pg + np.asarray(pp, dtype=float), m, fields=False, phi_gamma=pg)
         return np.asarray(r.Fx), np.asarray(r.Fy), np.asarray(r.Mz)
 
     return model
@@ -329,8 +368,10 @@ def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> Transie
     The input program is [transient.input] (slips against s, interpolated linearly) or the [slip]
     values applied as a step at s = 0; the initial condition is the undeformed tyre or the steady
     state of [transient.initial_slip]. The carcass is compliant when [tyre] gives Cx and Cy.
-    Models: "full_contact_patch" (Ch. 4, :mod:`patchviz.core.transient`) and the Ch. 6 models
-    "scp_full", "scp_semi", "scp_linear", "two_regime" (:mod:`patchviz.core.models`).
+    Models: "full_contact_patch" (Ch. 4, :mod:`patchviz.core.transient`; with ``theory = "exact"``
+    the exact theory of Sect. 5.1.2, :func:`patchviz.core.exact.solve_exact_transient`, rigid
+    carcass only) and the Ch. 6 models "scp_full", "scp_semi", "scp_linear", "two_regime"
+    (:mod:`patchviz.core.models`, which use the total spin ϕ whatever the theory).
     """
     from .core import models as ode
     from .core import transient as pde
@@ -355,12 +396,24 @@ def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> Transie
     if tr.initial == "steady":
         i0 = tr.initial_slip
         initial_pde = ("steady", (i0.sigma_x, i0.sigma_y, i0.phi))
-        st = _route(scn, i0.sigma_x, i0.sigma_y, i0.phi, "auto", fields=False)
+        st = _route(scn, i0.sigma_x, i0.sigma_y, i0.phi, "auto", fields=False, phi_gamma=i0.phi_gamma)
         initial_ode = {"Fx": float(st.Fx), "Fy": float(st.Fy), "Mz": float(st.Mz)}
     out: dict[str, dict[str, np.ndarray]] = {}
     full = None
+    exact_theory = scn.solve.theory == "exact"
     for name in tr.models:
-        if name == "full_contact_patch":
+        if name == "full_contact_patch" and exact_theory:
+            _, esx, esy, epg, epp = scn.transient_program(split_spin=True)
+            init_exact: Any = "undeformed"
+            if tr.initial == "steady":
+                i0 = tr.initial_slip
+                init_exact = ("steady", (i0.sigma_x, i0.sigma_y, i0.phi_gamma, i0.phi_psi))
+            full = exact.solve_exact_transient(
+                params, knots, esx, esy, epg, epp, tr.distance, n_out=tr.n_out, n_xi=n_xi, n_eta=n_eta,
+                initial=init_exact,
+            )  # fmt: skip
+            out[name] = {k: np.asarray(getattr(full, k), dtype=float) for k in ("Fx", "Fy", "Mz")}
+        elif name == "full_contact_patch":
             full = pde.solve_transient(
                 params, prog_pde, tr.distance, n_xi=n_xi, n_eta=n_eta, initial=initial_pde
             )

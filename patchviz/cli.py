@@ -8,6 +8,12 @@ on stderr.
 ``patchviz serve [--host 127.0.0.1] [--port 8080] [--preset SCENARIO]`` starts the browser
 explorer (:mod:`patchviz.explorer`); ``patchviz`` without arguments is ``patchviz serve`` on the
 embedded default scenario.
+
+``patchviz export SCENARIO --out DIR [--formats png,svg,glb,csv,json,toml,html] [--zip]`` writes
+what the explorer's export control writes, without a browser (the 3D view drawn with
+matplotlib), with a progress bar on stderr. ``patchviz figures --out DIR [--grid N_XI N_ETA]``
+renders every preset that reproduces a figure of the book as a PNG and writes ``index.md``
+beside them (the numbers the book prints against the values computed).
 """
 
 from __future__ import annotations
@@ -47,6 +53,20 @@ def _port(text: str) -> int:
     return p
 
 
+def _processes(text: str) -> int:
+    from .app.pool import MAX_PROCESSES
+
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--processes {text!r} is not an integer; valid range: 1..{MAX_PROCESSES}"
+        ) from None
+    if not 1 <= n <= MAX_PROCESSES:
+        raise argparse.ArgumentTypeError(f"--processes {n} is out of range; valid range: 1..{MAX_PROCESSES}")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="patchviz",
@@ -75,8 +95,64 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--preset", metavar="SCENARIO", default="default", help="scenario to open (default: default)"
     )
+    s.add_argument(
+        "--processes",
+        type=_processes,
+        default=1,
+        help="explorer processes behind the address (default 1; a class: about one per core, "
+        "each new tab goes to the next one, ports PORT+1 .. PORT+N)",
+    )
     s.set_defaults(func=_cmd_serve)
+
+    e = sub.add_parser(
+        "export",
+        help="export a scenario's state as files (PNG, SVG, GLB, CSV, JSON, TOML, HTML)",
+        description="Export one scenario without a browser: the 3D view (matplotlib), every plot as PNG and "
+        "SVG, the scene as GLB, CSV of the fields and curves, the scenario file, and an offline HTML page "
+        "(a transient plays back).",
+    )
+    e.add_argument("scenario", metavar="SCENARIO", help="a .toml or .json scenario file, or 'default'")
+    e.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    e.add_argument(
+        "--formats",
+        default=",".join(_export_defaults()),
+        metavar="LIST",
+        help="comma-separated: png, svg, glb, csv, json, toml, html, gif, mp4 "
+        f"(default {','.join(_export_defaults())}; mp4 needs ffmpeg)",
+    )
+    e.add_argument("--size", nargs=2, type=int, default=(1280, 800), metavar=("W", "H"),
+                   help="size of the 3D view PNG in pixels (default 1280 800)")  # fmt: skip
+    e.add_argument("--s-bar", type=float, default=None, metavar="S",
+                   help="transient: show the state at s/2a = S (default: the end of the run)")  # fmt: skip
+    e.add_argument("--zip", action="store_true", help="write one zip into DIR instead of separate files")
+    e.set_defaults(func=_cmd_export)
+
+    f = sub.add_parser(
+        "figures",
+        help="regenerate every figure of the book from the presets, with an index",
+        description="Render each preset with a figure reference (Fig. X.Y) as a PNG and write index.md "
+        "setting it beside the numbers the book prints and the values computed.",
+    )
+    f.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    f.add_argument("--grid", nargs=2, type=_grid_int, default=None, metavar=("N_XI", "N_ETA"),
+                   help="solve every figure on this grid (default: each preset's own)")  # fmt: skip
+    f.add_argument("--only", default=None, metavar="LIST", help="comma-separated figures, e.g. 3.1,4.2")
+    f.set_defaults(func=_cmd_figures)
     return parser
+
+
+def _export_defaults() -> tuple[str, ...]:
+    return ("png", "svg", "glb", "csv", "json", "toml", "html")
+
+
+def _grid_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; valid range: 1-2000") from None
+    if not 1 <= n <= 2000:
+        raise argparse.ArgumentTypeError(f"{n} is out of range; valid range: 1-2000")
+    return n
 
 
 # ------------------------------------------------------------------------------------ helpers
@@ -171,8 +247,12 @@ def format_table(scn: Scenario, d: dict[str, Any], unicode: bool = True) -> str:
     )
     given = ", ".join(f"{k} = {_g(v)}{_UNITS.get(k, '')}".rstrip() for k, v in s.values.items()) or "all zero"
     slip = f"{sig}x = {_g(s.sigma_x)}, {sig}y = {_g(s.sigma_y)}, {ph} = {_g(s.phi)} 1/m"
+    if o.theory == "exact":  # the exact theory keeps camber and turn spin apart (Ch. 5)
+        g_, p_ = ("γ", "ψ") if u else ("_gamma", "_psi")
+        slip += f" ({ph}{g_} = {_g(s.phi_gamma)}, {ph}{p_} = {_g(s.phi_psi)})"
     lines.append(
-        f"  slip   {s.definition}: {given}" + ("" if s.definition == "theoretical" else f"  ->  {slip}")
+        f"  slip   {s.definition}: {given}"
+        + ("" if s.definition == "theoretical" and o.theory != "exact" else f"  ->  {slip}")
     )
     lines.append(f"  solve  {o.theory} theory, method {o.method}, grid {o.grid[0]} {times} {o.grid[1]}")
     lines.append("")
@@ -198,6 +278,10 @@ def format_table(scn: Scenario, d: dict[str, Any], unicode: bool = True) -> str:
     if d.get("model"):
         method += f" ({d['model']})"
     lines.append(f"  {'method':<{width}}{method}")
+    for note in d.get("notes") or []:
+        lines += textwrap.wrap(
+            str(note), width=100, initial_indent=f"  {'note':<{width}}", subsequent_indent=" " * (width + 2)
+        )
     eqs = d.get("equations") or []
     if eqs:
         text = ", ".join(e if str(e).startswith("(") else f"({e})" for e in map(str, eqs))
@@ -282,13 +366,116 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     except ValueError as e:
         return _fail(e)
     try:
+        if args.processes > 1:
+            from .app.pool import serve_pool
+
+            return serve_pool(args.preset, host=args.host, port=args.port, processes=args.processes)
         return int(_explorer().serve(scn, host=args.host, port=args.port) or 0)
     except OSError as e:  # e.g. the address is not available
         return _fail(f"cannot serve on {args.host}:{args.port}: {e}")
 
 
+class ProgressBar:
+    """A one-line text progress bar on a stream (stderr): ``[#####-----]  50 % message``."""
+
+    def __init__(self, stream: TextIO | None = None, width: int = 30):
+        self.stream = stream or sys.stderr
+        self.width = width
+        self._last = ""
+        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._shown = -1
+
+    def __call__(self, fraction: float, message: str) -> None:
+        f = min(max(float(fraction), 0.0), 1.0)
+        n = int(round(f * self.width))
+        pct = int(f * 100)
+        line = f"[{'#' * n}{'-' * (self.width - n)}] {pct:3d} % {message}"[:110]
+        if self._tty:
+            self.stream.write("\r" + line.ljust(len(self._last)))
+        elif pct != self._shown or f >= 1.0:  # a log: one line per change of the percentage
+            self.stream.write(line + "\n")
+        self._shown = pct
+        self._last = line
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self._tty and self._last:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _out_dir(text: str) -> Any:
+    from pathlib import Path
+
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {text}: not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ValueError(f"--out {text}: cannot create the folder: {e.strerror or e}") from None
+    return out
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    bar = ProgressBar()
+    try:
+        from . import export
+
+        items = export.items_for_formats(args.formats.split(","))
+        export.bundle.check_size(*args.size)
+        scn = _load(args.scenario)
+        out = _out_dir(args.out)
+        bar(0.0, "solving")
+        state = export.headless_state(scn, s_bar=args.s_bar)
+        files = export.export_files(state, items, size=tuple(args.size), progress=bar)
+        if args.zip:
+            stem = Path(args.scenario).stem if args.scenario != "default" else "default"
+            target = out / f"{stem}.zip"
+            target.write_bytes(export.zip_bytes(files))
+            written = [target]
+        else:
+            written = []
+            for name, data in files.items():
+                p = out / name
+                p.parent.mkdir(parents=True, exist_ok=True)
+                p.write_bytes(data)
+                written.append(p)
+    except (ValueError, OSError, NotImplementedError) as e:
+        bar.close()
+        return _fail(e)
+    bar.close()
+    for note in json.loads(files["manifest.json"])["skipped"]:  # e.g. MP4 without ffmpeg
+        print(f"patchviz: note: {note}", file=sys.stderr)
+    _print(f"wrote {len(written)} file(s) to {out}")
+    return EXIT_OK
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    bar = ProgressBar()
+    try:
+        from .export import figures
+
+        out = _out_dir(args.out)
+        only = tuple(x.strip() for x in args.only.split(",") if x.strip()) if args.only else None
+        entries = figures.run_figures(
+            out, grid=tuple(args.grid) if args.grid else None, progress=bar, only=only
+        )
+    except (ValueError, OSError, NotImplementedError) as e:
+        bar.close()
+        return _fail(e)
+    bar.close()
+    bad = [f"Fig. {e.figure}: {bv.label}" for e in entries for bv, v in e.values if bv.check(v) is False]
+    _print(f"wrote {len(entries)} figure(s) and index.md to {out}")
+    for b in bad:
+        print(f"patchviz: note: differs from the book: {b}", file=sys.stderr)
+    return EXIT_OK
+
+
 def _cmd_default() -> int:
-    return _cmd_serve(argparse.Namespace(host="127.0.0.1", port=8080, preset="default"))
+    return _cmd_serve(argparse.Namespace(host="127.0.0.1", port=8080, preset="default", processes=1))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -3,8 +3,10 @@
 The PNGs live in ``patchviz/static/equations/`` (installed with the package), one per equation set,
 rendered once by ``docs/render_equations.py`` and committed. ``index.json`` there maps each model
 of the solver (``SteadyResult.model``: "vanishing_sliding", "translational", "pure_spin",
-"lateral_spin", and "numerical" for the march) and each patch ("rectangular", "elliptical", or
-"thin" for the rectangular line model of Sects. 3.4-3.5) to the images that apply, e.g. the
+"lateral_spin", and "numerical" for the march; the exact theory of Ch. 5: "exact_closed_form" and
+"exact_trajectories", which the solver calls "exact-closed-form" and "exact-trajectories") and each
+patch ("rectangular", "elliptical", or "thin" for the rectangular line model of Sects. 3.4-3.5;
+the exact theory has no thin variant) to the images that apply, e.g. the
 translational closed form on the ellipse → translational.png, translational_ellipse.png,
 critical.png, pressure.png, stiffness_ellipse.png, friction.png, trail.png.
 
@@ -21,7 +23,16 @@ from typing import Any
 
 __all__ = ["equations_dir", "equation_index", "equation_images", "images_for_result", "MODELS", "SHAPES"]
 
-MODELS = ("vanishing_sliding", "translational", "pure_spin", "lateral_spin", "numerical")
+MODELS = (
+    "vanishing_sliding",
+    "translational",
+    "pure_spin",
+    "lateral_spin",
+    "numerical",
+    "exact_closed_form",
+    "exact_trajectories",
+)
+EXACT_MODELS = ("exact_closed_form", "exact_trajectories")  # Ch. 5: no thin tyre
 SHAPES = ("rectangular", "elliptical")
 
 
@@ -64,7 +75,8 @@ def equation_images(model: str, shape: str, thin: bool) -> list[Path]:
     """The equation images (absolute paths, in display order) for a solver ``model`` on a patch.
 
     ``model`` is a name of :data:`MODELS` or ``SteadyResult.model`` as the solver sets it ("march"
-    and "march-richardson" mean "numerical"); ``shape`` is "rectangular" or "elliptical"; ``thin``
+    and "march-richardson" mean "numerical", "exact-closed-form" and "exact-trajectories" the
+    exact theory's models); ``shape`` is "rectangular" or "elliptical"; ``thin``
     selects the thin-tyre line model (rectangular only). A ValueError names the valid values, e.g.
     for "pure_spin" on a patch of finite width, which the closed forms never produce.
     """

@@ -11,13 +11,18 @@ from __future__ import annotations
 
 import os
 import re
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
-from .scenario import Scenario, load_scenario, save_scenario
+from .scenario import Scenario, dumps_scenario, load_scenario
 
 MAX_NAME = 64
+MAX_USER_PRESETS = 500
 _NAME_RE = re.compile(r"[^A-Za-z0-9_\-]+")
+_RESERVED = frozenset(
+    ["CON", "PRN", "AUX", "NUL"] + [f"COM{i}" for i in range(10)] + [f"LPT{i}" for i in range(10)]
+)
 
 
 @dataclass(frozen=True)
@@ -54,16 +59,50 @@ def shipped_preset_dir() -> Path:
 
 
 def sanitise_name(name: str) -> str:
-    """A safe file stem from a user-typed name: letters, digits, '-' and '_' only.
+    """A safe file stem from a user-typed name: letters, digits, '-' and '_' only, at most
+    MAX_NAME characters, never a name Windows reserves (CON, NUL, COM1, ...).
 
     Raises ValueError when nothing usable is left.
     """
-    stem = _NAME_RE.sub("_", str(name).strip()).strip("._-")[:MAX_NAME]
+    text = name if isinstance(name, str) else str(name)
+    stem = _NAME_RE.sub("_", text.strip()[: 4 * MAX_NAME]).strip("._-")[:MAX_NAME].rstrip("._-")
     if not stem:
-        raise ValueError(
-            f"preset name = {name!r} is not usable; valid: 1-{MAX_NAME} letters, digits, '-' or '_'"
-        )
+        shown = text if len(text) <= 80 else text[:77] + "..."
+        raise ValueError(f"name = {shown!r} is not usable; valid: 1-{MAX_NAME} letters, digits, '-' or '_'")
+    if stem.upper() in _RESERVED:
+        stem += "_"
     return stem
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return path == folder or folder in path.parents
+
+
+def user_file_path(subfolder: str, name: str, suffix: str) -> Path:
+    """``<user data>/<subfolder>/<sanitised name><suffix>``, resolved and checked to lie inside
+    that folder (no path traversal, no write through a symlink that leaves it) and outside the
+    shipped presets. The folder is created. ``suffix`` is e.g. ".toml" or ".glb"."""
+    if not re.fullmatch(r"[a-z0-9_]+", subfolder):
+        raise ValueError(f"subfolder = {subfolder!r} is not valid; valid: lower-case letters, digits, _")
+    if not re.fullmatch(r"(\.[A-Za-z0-9]{1,8}){1,2}", suffix):
+        raise ValueError(f"suffix = {suffix!r} is not valid; valid: e.g. '.toml', '.glb', '.viser'")
+    stem = sanitise_name(name)
+    folder = user_data_dir() / subfolder
+    folder.mkdir(parents=True, exist_ok=True)
+    root = folder.resolve()
+    path = (folder / f"{stem}{suffix}").resolve()
+    if not _inside(path, root) or path.parent != root:
+        raise ValueError(f"name = {name!r} would write outside the user folder {root}")
+    try:
+        shipped = shipped_preset_dir().resolve()
+    except FileNotFoundError:
+        shipped = None
+    if shipped is not None and _inside(path, shipped):
+        raise ValueError(
+            f"name = {name!r} would write into the shipped presets ({shipped}); valid: a user data "
+            "folder ($PATCHVIZ_HOME) outside the package"
+        )
+    return path
 
 
 def list_presets(extra_dirs: tuple[Path, ...] = ()) -> list[PresetEntry]:
@@ -85,11 +124,23 @@ def load_preset(entry: PresetEntry) -> Scenario:
 
 
 def save_user_preset(scenario: Scenario, name: str) -> Path:
-    """Write ``scenario`` as ``<user presets>/<sanitised name>.toml`` and return the path."""
-    stem = sanitise_name(name)
-    folder = user_preset_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    path = (folder / f"{stem}.toml").resolve()
-    if folder.resolve() not in path.parents:
-        raise ValueError(f"preset name = {name!r} would write outside the user folder")
-    return save_scenario(scenario, path)
+    """Write ``scenario`` as ``<user presets>/<sanitised name>.toml`` and return the path.
+
+    The write is atomic (a temporary file renamed over the old one, so a failed write loses
+    nothing); at most MAX_USER_PRESETS files are kept, a new name beyond that is refused.
+    """
+    path = user_file_path("presets", name, ".toml")
+    if not path.exists():
+        count = sum(1 for _ in path.parent.glob("*.toml"))
+        if count >= MAX_USER_PRESETS:
+            raise ValueError(
+                f"{count} user presets already; valid: at most {MAX_USER_PRESETS} (overwrite or delete one)"
+            )
+    text = dumps_scenario(scenario, "toml")
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.{threading.get_ident()}.tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path

@@ -32,7 +32,7 @@ schema::
     phi = 0.0                           # geometrical: kappa_x, alpha | alpha_deg, gamma | gamma_deg, phi_psi
 
     [solve]                             # optional
-    theory = "classic"
+    theory = "classic"                  # or "exact": large camber and turn spin (Ch. 5)
     method = "auto"                     # or "closed_form" / "numerical"
     grid = [100, 40]                    # [n_xi, n_eta]
 
@@ -51,7 +51,8 @@ schema::
 The carcass is compliant when [tyre] gives Cx and Cy, rigid otherwise.
 
 Angles are in radians unless the key ends in ``_deg``. A spin given as ``phi`` alone is taken as
-pure turn spin (phi_gamma = 0, phi_psi = phi); the classic theory only uses the sum ϕ = ϕγ + ϕψ.
+pure turn spin (phi_gamma = 0, phi_psi = phi); the classic theory only uses the sum ϕ = ϕγ + ϕψ,
+the exact theory (Ch. 5) treats camber spin ϕγ and turn spin ϕψ separately.
 Practical and geometrical slips are converted with :mod:`patchviz.core.slips` ((1.10), (1.11),
 (1.7)); the user's own keys are kept, so saving and loading a scenario gives it back exactly.
 
@@ -66,6 +67,7 @@ import math
 import numbers
 import os
 import re
+import stat
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -103,7 +105,7 @@ _SLIP_GROUPS = (
     ("kappa_y", "alpha", "alpha_deg"),
     ("gamma", "gamma_deg"),
 )
-THEORIES = ("classic",)
+THEORIES = ("classic", "exact")
 METHODS = ("auto", "closed_form", "numerical")
 DEFAULT_GRID = (100, 40)
 TRANSIENT_MODELS = ("full_contact_patch", "scp_full", "scp_semi", "scp_linear", "two_regime")
@@ -117,6 +119,19 @@ _INF_STRINGS = ("inf", "+inf", "infinity", "+infinity")
 
 # ---------------------------------------------------------------------------------------------
 # value checks
+def _show(v: Any, limit: int = 80) -> str:
+    """``repr(v)``, shortened in the middle to at most ``limit`` characters (a value in an error
+    message may come from a hostile file: a 100 000-element list must not make a 1 MB message)."""
+    try:
+        r = repr(v)
+    except Exception:  # e.g. an int of too many digits for str()
+        r = f"<{type(v).__name__}>"
+    if len(r) <= limit:
+        return r
+    keep = (limit - 5) // 2
+    return f"{r[:keep]} ... {r[-keep:]}"
+
+
 def _is_number(v: Any) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, bool)
 
@@ -126,13 +141,15 @@ def _num(name: str, value: Any, valid: str, ok: Any = math.isfinite, inf_string:
     if inf_string and isinstance(value, str) and value.strip().lower() in _INF_STRINGS:
         value = math.inf
     if not _is_number(value):
-        raise ValueError(f"{name} = {value!r} is not a number ({type(value).__name__}); valid range: {valid}")
+        raise ValueError(
+            f"{name} = {_show(value)} is not a number ({type(value).__name__}); valid range: {valid}"
+        )
     try:
         v = float(value)
     except (OverflowError, ValueError):
-        raise ValueError(f"{name} = {value!r} is out of range; valid range: {valid}") from None
+        raise ValueError(f"{name} = {_show(value)} is out of range; valid range: {valid}") from None
     if math.isnan(v) or not ok(v):
-        raise ValueError(f"{name} = {value!r} is out of range; valid range: {valid}")
+        raise ValueError(f"{name} = {_show(value)} is out of range; valid range: {valid}")
     return v
 
 
@@ -140,29 +157,31 @@ def _choice(name: str, value: Any, valid: Iterable[str]) -> str:
     valid = tuple(valid)
     if not isinstance(value, str) or value not in valid:
         raise ValueError(
-            f"{name} = {value!r} is not valid; valid values: {', '.join(repr(v) for v in valid)}"
+            f"{name} = {_show(value)} is not valid; valid values: {', '.join(repr(v) for v in valid)}"
         )
     return value
 
 
 def _text(name: str, value: Any) -> str:
     if not isinstance(value, str):
-        raise ValueError(f"{name} = {value!r} is not a string ({type(value).__name__}); valid: a string")
+        raise ValueError(f"{name} = {_show(value)} is not a string ({type(value).__name__}); valid: a string")
     try:
         value.encode("utf-8")
     except UnicodeEncodeError:
         raise ValueError(
-            f"{name} = {value!r} is not valid text; valid: a string without lone surrogates"
+            f"{name} = {_show(value)} is not valid text; valid: a string without lone surrogates"
         ) from None
     return value
 
 
 def _table(name: str, value: Any) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
-        raise ValueError(f"{name} = {value!r} is not a table; valid: a table [{name}] of key = value pairs")
+        raise ValueError(
+            f"{name} = {_show(value)} is not a table; valid: a table [{name}] of key = value pairs"
+        )
     for k in value:
         if not isinstance(k, str):
-            raise ValueError(f"{name} has a key {k!r} that is not a string; valid: string keys")
+            raise ValueError(f"{name} has a key {_show(k)} that is not a string; valid: string keys")
     return value
 
 
@@ -170,8 +189,9 @@ def _unknown(section: str, table: Mapping[str, Any], valid: Iterable[str]) -> No
     valid = tuple(valid)
     for k in table:
         if k not in valid:
+            shown = k if len(k) <= 40 and k.isprintable() else _show(k, 40)
             raise ValueError(
-                f"{section}.{k} is not a known key; valid keys in [{section}]: {', '.join(valid)}"
+                f"{section}.{shown} is not a known key; valid keys in [{section}]: {', '.join(valid)}"
             )
 
 
@@ -216,7 +236,7 @@ def _tyre_from_table(table: Any) -> tuple[TyreParams, dict[str, Any]]:
             spec[key] = _choice("tyre.shape", v, SHAPES)
         elif key == "thin":
             if not isinstance(v, bool):
-                raise ValueError(f"tyre.thin = {v!r} is not a boolean; valid values: true, false")
+                raise ValueError(f"tyre.thin = {_show(v)} is not a boolean; valid values: true, false")
             spec[key] = v
         else:
             rng, ok, unit = _TYRE_NUMBERS[key]
@@ -454,7 +474,7 @@ class SlipSpec:
 # [solve]
 @dataclass(frozen=True)
 class SolveOptions:
-    """Solver options: ``theory`` ("classic"), ``method`` ("auto" | "closed_form" |
+    """Solver options: ``theory`` ("classic" | "exact"), ``method`` ("auto" | "closed_form" |
     "numerical") and ``grid`` = (n_xi, n_eta) of :func:`patchviz.core.grid.make_grid`."""
 
     theory: str = "classic"
@@ -464,7 +484,7 @@ class SolveOptions:
     def __post_init__(self) -> None:
         if self.theory not in THEORIES:
             raise ValueError(
-                f"solve.theory = {self.theory!r} is not available; valid values: "
+                f"solve.theory = {_show(self.theory)} is not available; valid values: "
                 f"{', '.join(repr(t) for t in THEORIES)}"
             )
         _choice("solve.method", self.method, METHODS)
@@ -474,10 +494,10 @@ class SolveOptions:
             f"at most {MAX_GRID_POINTS} nodes (n_xi + 1) * n_eta"
         )
         if isinstance(g, (str, bytes, Mapping)) or not isinstance(g, Iterable):
-            raise ValueError(f"solve.grid = {g!r} is not a list; {valid}")
+            raise ValueError(f"solve.grid = {_show(g)} is not a list; {valid}")
         g = list(g)
         if len(g) != 2:
-            raise ValueError(f"solve.grid = {g!r} does not have two entries; {valid}")
+            raise ValueError(f"solve.grid = {_show(g)} does not have two entries; {valid}")
         try:
             n = validate_grid(g[0], g[1])
         except ValueError as e:
@@ -504,7 +524,7 @@ def _meta_from_table(table: Any) -> dict[str, str]:
 
 def _check_version(v: Any) -> int:
     if isinstance(v, bool) or not isinstance(v, numbers.Integral) or int(v) != SCHEMA_VERSION:
-        raise ValueError(f"schema_version = {v!r} is not supported; supported version: {SCHEMA_VERSION}")
+        raise ValueError(f"schema_version = {_show(v)} is not supported; supported version: {SCHEMA_VERSION}")
     return int(v)
 
 
@@ -545,14 +565,14 @@ def _transient_from_table(table: Any, slip: SlipSpec, Rr: float, eps_gamma: floa
     models = t.get("models", ["full_contact_patch"])
     if isinstance(models, str) or not isinstance(models, (list, tuple)) or not models:
         raise ValueError(
-            f"transient.models = {models!r} is not a non-empty list; "
+            f"transient.models = {_show(models)} is not a non-empty list; "
             f"valid names: {', '.join(TRANSIENT_MODELS)}"
         )
     for m in models:
         _choice("transient.models", m, TRANSIENT_MODELS)
     if len(set(models)) != len(models):
         raise ValueError(
-            f"transient.models = {list(models)!r} repeats a model; valid: each name at most once"
+            f"transient.models = {_show(list(models))} repeats a model; valid: each name at most once"
         )
     initial = _choice("transient.initial", t.get("initial", "undeformed"), INITIAL_CONDITIONS)
     initial_slip = None
@@ -568,7 +588,9 @@ def _transient_from_table(table: Any, slip: SlipSpec, Rr: float, eps_gamma: floa
         )
     n_out = t.get("n_out", 301)
     if isinstance(n_out, bool) or not isinstance(n_out, numbers.Integral) or not 2 <= n_out <= MAX_N_OUT:
-        raise ValueError(f"transient.n_out = {n_out!r} is out of range; valid range: integer 2..{MAX_N_OUT}")
+        raise ValueError(
+            f"transient.n_out = {_show(n_out)} is out of range; valid range: integer 2..{MAX_N_OUT}"
+        )
     inp = None
     if "input" in t:
         inp = _input_table(t["input"], slip.definition, distance)
@@ -585,14 +607,14 @@ def _input_table(table: Any, definition: str, distance: float) -> dict[str, list
     for k, v in t.items():
         name = f"transient.input.{k}"
         if isinstance(v, (str, bytes, Mapping)) or not isinstance(v, (list, tuple)):
-            raise ValueError(f"{name} = {v!r} is not a list of numbers")
+            raise ValueError(f"{name} = {_show(v)} is not a list of numbers")
         if not 2 <= len(v) <= MAX_INPUT_ROWS:
             raise ValueError(f"{name} has {len(v)} entries; valid: 2..{MAX_INPUT_ROWS}")
         out[k] = [_num(f"{name}[{i}]", x, "a finite number") for i, x in enumerate(v)]
     s_ = out["s"]
     if s_[0] < 0.0 or any(b <= a for a, b in zip(s_, s_[1:])):
         raise ValueError(
-            f"transient.input.s = {s_!r} is not ascending from >= 0; valid: 0 <= s0 < s1 < ... (m)"
+            f"transient.input.s = {_show(s_)} is not ascending from >= 0; valid: 0 <= s0 < s1 < ... (m)"
         )
     for k, v in out.items():
         if len(v) != len(s_):
@@ -666,8 +688,9 @@ class Scenario:
             d["transient"] = self.transient.to_dict()
         return d
 
-    def transient_program(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The transient input as theoretical slips against s: (s (m), σx, σy, ϕ (1/m)).
+    def transient_program(self, split_spin: bool = False) -> tuple[np.ndarray, ...]:
+        """The transient input as theoretical slips against s: (s (m), σx, σy, ϕ (1/m)), or with
+        ``split_spin`` (s, σx, σy, ϕγ, ϕψ) for the exact theory (Ch. 5).
 
         Without [transient.input] the [slip] values are a step at s = 0 (returned as the two
         points s = 0 and s = distance). Each row of the table is resolved like [slip], its keys
@@ -678,10 +701,12 @@ class Scenario:
         tr, sl = self.transient, self.slip
         if tr.input is None:
             s_ = np.array([0.0, tr.distance])
+            if split_spin:
+                return s_, *(np.full(2, v) for v in (sl.sigma_x, sl.sigma_y, sl.phi_gamma, sl.phi_psi))
             return s_, np.full(2, sl.sigma_x), np.full(2, sl.sigma_y), np.full(2, sl.phi)
         table = tr.input
         s_ = np.asarray(table["s"], dtype=float)
-        out = np.empty((3, s_.size))
+        out = np.empty((4, s_.size))
         for i in range(s_.size):
             values = dict(sl.values)
             for k, col in table.items():
@@ -697,8 +722,10 @@ class Scenario:
                 r = _resolve(sl.definition, values, self.tyre.Rr, self.tyre.eps_gamma)
             except ValueError as e:
                 raise ValueError(f"transient.input row {i} (s = {s_[i]:g} m): {e}") from None
-            out[:, i] = (r.sigma_x, r.sigma_y, r.phi)
-        return s_, out[0], out[1], out[2]
+            out[:, i] = (r.sigma_x, r.sigma_y, r.phi_gamma, r.phi_psi)
+        if split_spin:
+            return s_, out[0], out[1], out[2], out[3]
+        return s_, out[0], out[1], out[2] + out[3]
 
     # -------------------------------------------------------------------- derived scenarios
     def with_overrides(self, overrides: Iterable[str | tuple[str, str, Any]]) -> Scenario:
@@ -838,40 +865,121 @@ def _format_of(path: Path) -> str:
     return suffix[1:]
 
 
+MAX_KEY_DEPTH = 16  # dotted-key components in one TOML key (the schema needs at most 3)
+# strings and comments of TOML text (their dots are not key separators), as unrolled loops so that
+# neither a match nor a failed match (an unterminated string) costs more than linear time
+_TOML_SKIP = re.compile(
+    r'"""[^"\\]*(?:(?:\\[\s\S]|"(?!""))[^"\\]*)*""""{0,2}'  # up to two quotes may end the content
+    r"|'''[^']*(?:'(?!'')[^']*)*''''{0,2}"
+    r'|"[^"\\\n]*(?:\\.[^"\\\n]*)*"'
+    r"|'[^'\n]*'"
+    r"|#[^\n]*"
+)
+_TOML_NOT_KEY = re.compile(r"[^\w\-. \t]+")
+
+
+def _check_toml_keys(text: str) -> None:
+    """Refuse dotted keys nested deeper than MAX_KEY_DEPTH before parsing: tomllib needs memory
+    quadratic in the depth of a dotted key (a 200 kB key would take tens of GB)."""
+    if text.count(".") <= MAX_KEY_DEPTH:
+        return
+    bare = _TOML_SKIP.sub("s", text)  # a quoted key counts as one component, whatever it holds
+    for seg in _TOML_NOT_KEY.split(bare):
+        n = seg.count(".")
+        if n > MAX_KEY_DEPTH:
+            raise ValueError(
+                f"a dotted key nested {n + 1} levels deep (or an unterminated string); "
+                f"valid: keys of at most {MAX_KEY_DEPTH} levels (the schema needs 3)"
+            )
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    d: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in d:
+            raise ValueError(f"duplicate key {_show(k)}; valid: each key once per object")
+        d[k] = v
+    return d
+
+
+def parse_scenario_bytes(data: bytes | str, fmt: str, name: str = "<scenario>") -> dict[str, Any]:
+    """The raw schema dict of TOML (``fmt="toml"``) or JSON (``"json"``) content, e.g. an upload:
+    at most :data:`MAX_FILE_BYTES` bytes of UTF-8, not yet validated. Every problem is a one-line
+    ValueError starting with ``name``."""
+    if fmt not in ("toml", "json"):
+        raise ValueError(f"{name}: format = {_show(fmt)} is not valid; valid values: 'toml', 'json'")
+    if isinstance(data, str):
+        if len(data) > MAX_FILE_BYTES:  # a str has at least as many UTF-8 bytes as characters
+            raise ValueError(f"{name}: too large (> {MAX_FILE_BYTES} bytes); valid: at most 1 MB")
+        try:
+            data = data.encode("utf-8")
+        except UnicodeEncodeError as e:
+            raise ValueError(f"{name}: not valid text ({e.reason} at character {e.start})") from None
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise ValueError(f"{name}: content of type {type(data).__name__} is not text; valid: bytes or str")
+    if len(data) > MAX_FILE_BYTES:
+        raise ValueError(
+            f"{name}: too large ({len(data)} bytes); valid: at most 1 MB ({MAX_FILE_BYTES} bytes)"
+        )
+    try:
+        text = bytes(data).decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{name}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    if "\x00" in text:
+        raise ValueError(f"{name}: not a text file (it holds NUL bytes); valid: UTF-8 TOML or JSON")
+    if fmt == "toml":
+        try:
+            _check_toml_keys(text)
+            return tomllib.loads(text)
+        except RecursionError:
+            raise ValueError(f"{name}: malformed TOML: nesting too deep") from None
+        except ValueError as e:  # TOMLDecodeError, a too deep key, an integer of > 4300 digits
+            raise ValueError(f"{name}: malformed TOML: {_one_line(e)}") from None
+    try:
+        obj = json.loads(text, object_pairs_hook=_no_duplicates)
+    except RecursionError:
+        raise ValueError(f"{name}: malformed JSON: nesting too deep") from None
+    except ValueError as e:  # JSONDecodeError, a duplicate key, an integer of > 4300 digits
+        raise ValueError(f"{name}: malformed JSON: {_one_line(e)}") from None
+    if not isinstance(obj, dict):
+        raise ValueError(
+            f"{name}: malformed scenario: the top level must be a JSON object, got {type(obj).__name__}"
+        )
+    return obj
+
+
 def read_scenario_dict(path: str | os.PathLike) -> dict[str, Any]:
-    """The raw schema dict of a TOML or JSON file (not yet validated)."""
+    """The raw schema dict of a TOML or JSON file of at most 1 MB (not yet validated)."""
     p = Path(path)
     fmt = _format_of(p)
     try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ValueError(
-                f"{p}: file too large ({size} bytes); valid: at most 1 MB ({MAX_FILE_BYTES} bytes)"
-            )
+        st = p.stat()
+    except (OSError, ValueError) as e:  # ValueError: a NUL character in the path
+        raise ValueError(f"{p}: cannot read scenario file: {getattr(e, 'strerror', None) or e}") from None
+    if not stat.S_ISREG(st.st_mode):  # a directory, a FIFO (would block), a device
+        raise ValueError(f"{p}: cannot read scenario file: not a regular file")
+    if st.st_size > MAX_FILE_BYTES:
+        raise ValueError(
+            f"{p}: file too large ({st.st_size} bytes); valid: at most 1 MB ({MAX_FILE_BYTES} bytes)"
+        )
+    try:
         with open(p, "rb") as f:
             data = f.read(MAX_FILE_BYTES + 1)
     except OSError as e:
         raise ValueError(f"{p}: cannot read scenario file: {e.strerror or e}") from None
     if len(data) > MAX_FILE_BYTES:
         raise ValueError(f"{p}: file too large (> {MAX_FILE_BYTES} bytes); valid: at most 1 MB")
+    return parse_scenario_bytes(data, fmt, str(p))
+
+
+def loads_scenario(data: bytes | str, fmt: str, name: str = "<scenario>") -> Scenario:
+    """A validated scenario from TOML or JSON content (an upload, a string): at most 1 MB; every
+    problem is a one-line ValueError starting with ``name``."""
+    d = parse_scenario_bytes(data, fmt, name)
     try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{p}: not UTF-8 text ({e.reason} at byte {e.start})") from None
-    if fmt == "toml":
-        try:
-            return tomllib.loads(text)
-        except tomllib.TOMLDecodeError as e:
-            raise ValueError(f"{p}: malformed TOML: {_one_line(e)}") from None
-    try:
-        obj = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as e:
-        raise ValueError(f"{p}: malformed JSON: {_one_line(e) or 'nesting too deep'}") from None
-    if not isinstance(obj, dict):
-        raise ValueError(
-            f"{p}: malformed scenario: the top level must be a JSON object, got {type(obj).__name__}"
-        )
-    return obj
+        return scenario_from_dict(d)
+    except ValueError as e:
+        raise ValueError(f"{name}: {e}") from None
 
 
 def load_scenario(source: str | os.PathLike | Mapping | Scenario) -> Scenario:
@@ -1026,5 +1134,7 @@ __all__ = [
     "dumps_scenario",
     "dumps_toml",
     "read_scenario_dict",
+    "parse_scenario_bytes",
+    "loads_scenario",
     "parse_override",
 ]

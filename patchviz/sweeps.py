@@ -171,12 +171,18 @@ def spin_curves(
     phi_max: float | None = None,
     n: int = 201,
 ) -> tuple[CurveFamily, CurveFamily]:
-    """Pure-spin Fy(ϕ) and Mz(ϕ) (Fig. 3.6); the other slips keep the scenario's values."""
+    """Pure-spin Fy(ϕ) and Mz(ϕ) (Fig. 3.6); the other slips keep the scenario's values. With the
+    exact theory a swept ϕ keeps the scenario's camber ratio and its range stops short of the
+    spin that would put the cambering centre inside the patch."""
     scn = _scn(scenario)
     if phi_max is None:
         phi_max = 10.0 * scn.tyre.phi_cr if np.isfinite(scn.tyre.phi_cr) else 40.0
-    ph = np.linspace(-phi_max, phi_max, n)
     spec = scn.slip
+    total = spec.phi_gamma + spec.phi_psi
+    if scn.solve.theory == "exact" and spec.definition != "geometrical" and total != 0.0 and spec.phi_gamma:
+        # a swept ϕ keeps χγ = ϕγ/ϕ; the cambering centre must stay outside the patch, |ϕγ| b < 1 (5.27)
+        phi_max = min(phi_max, 0.95 / (scn.tyre.b * abs(spec.phi_gamma / total)))
+    ph = np.linspace(-phi_max, phi_max, n)
     r = sweep(scn, phi=ph) if spec.definition != "geometrical" else sweep(scn, phi_psi=ph)
     key = "phi" if spec.definition != "geometrical" else "phi_psi"
     return (

@@ -31,6 +31,7 @@ PRODUCED = [
     *[(m, s, False) for m in ON_ANY_PATCH for s in ("rectangular", "elliptical")],
     *[(m, "rectangular", True) for m in (*ON_ANY_PATCH, "pure_spin", "lateral_spin")],
 ]
+PRODUCED += [(m, s, False) for m in equations.EXACT_MODELS for s in ("rectangular", "elliptical")]
 ALL_COMBOS = [(m, s, t) for m in equations.MODELS for s in equations.SHAPES for t in (False, True)]
 
 # equation numbers each image must show (the sets the explorer promises)
@@ -47,6 +48,11 @@ REQUIRED = {
     "friction.png": ("2.2a", "2.2b", "2.3", "3.19"),
     "numerical.png": ("3.11", "2.2b"),
     "trail.png": ("3.17", "3.18"),
+    "exact_kinematics.png": ("2.12", "2.13b", "5.10", "5.15a"),
+    "exact_trajectories.png": ("5.4c", "5.2"),
+    "exact_closed_form.png": ("5.14", "5.16", "5.17a", "5.17b"),
+    "exact_rect.png": ("5.30a", "5.31b", "5.32", "5.33", "5.37a"),
+    "exact_ellipse.png": ("5.40a", "5.43"),
 }
 
 
@@ -121,8 +127,13 @@ def test_index_matches_the_solver_models():
     index = equations.equation_index()
     assert index["version"] == 1
     assert tuple(index["models"]) == equations.MODELS
-    assert set(equations.MODELS) == set(closed.CLOSED_FORMS) | {"numerical"}
-    assert index["aliases"] == {"march": "numerical", "march-richardson": "numerical"}
+    assert set(equations.MODELS) == set(closed.CLOSED_FORMS) | {"numerical"} | set(equations.EXACT_MODELS)
+    assert index["aliases"] == {
+        "march": "numerical",
+        "march-richardson": "numerical",
+        "exact-closed-form": "exact_closed_form",
+        "exact-trajectories": "exact_trajectories",
+    }
     assert set(index["shapes"]) == {"rectangular", "elliptical", "thin"}
     for model, table in index["models"].items():
         assert set(table) <= set(index["shapes"]), model
@@ -203,7 +214,13 @@ def test_images_for_solved_presets(preset):
     for method in ("auto", "numerical"):
         r = patchviz.solve(preset, method=method)
         paths = equations.images_for_result(r)
-        expected = "numerical.png" if r.method == "numerical" else f"{r.model}.png"
+        if r.theory == "exact":  # Ch. 5: the exact theory's own sets, by the solver's model name
+            expected = {
+                "exact-closed-form": "exact_closed_form.png",
+                "exact-trajectories": "exact_trajectories.png",
+            }[r.model]
+        else:
+            expected = "numerical.png" if r.method == "numerical" else f"{r.model}.png"
         assert paths[0].name == expected and all(p.is_file() for p in paths)
 
 

@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+from support.explorer import connect_session, control, settle
 from support.viser_client import ViserTestClient
 
 from patchviz.app.server import ExplorerServer
@@ -23,26 +24,11 @@ def app(tmp_path, monkeypatch):
 
 
 def connect(app: ExplorerServer) -> tuple[ViserTestClient, object]:
-    before = set(app.sessions)
-    c = ViserTestClient(app.port, timeout=TIMEOUT)
-    assert c.wait_for(lambda: len(set(app.sessions) - before) == 1, timeout=TIMEOUT)
-    (cid,) = set(app.sessions) - before
-    session = app.sessions[cid]
-    assert session.worker.wait_idle(TIMEOUT)
-    assert c.wait_for(lambda: c.scene_node("/patch/surface") is not None, timeout=TIMEOUT)
-    c.wait_quiet(0.3, TIMEOUT)
+    c, session, _ = connect_session(app, TIMEOUT)
     return c, session
 
 
-def slider(c: ViserTestClient, label: str):
-    g = c.gui_by_label(label)
-    assert g is not None, f"no control {label!r}"
-    return g
-
-
-def settle(c: ViserTestClient, session) -> None:
-    assert session.worker.wait_idle(TIMEOUT)
-    c.wait_quiet(0.3, TIMEOUT)
+slider = control
 
 
 def readout(c: ViserTestClient) -> str:

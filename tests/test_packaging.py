@@ -22,6 +22,8 @@ DIST = {
     "numba": "numba",
     "viser": "viser",
     "trimesh": "trimesh",
+    "matplotlib": "matplotlib",
+    "mpl_toolkits": "matplotlib",  # mplot3d ships with matplotlib
     "tomli": "tomli",
 }
 

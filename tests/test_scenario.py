@@ -337,7 +337,7 @@ ERRORS = [
     (_replace_slip({"phi": False}), ["slip.phi", "False", "not a number"]),
     (_replace_slip({"spin": 1.0}), ["slip.spin", "valid keys"]),
     (_replace_slip([0.1, 0.2]), ["slip", "not a table"]),
-    (_set("solve.theory", "exact"), ["solve.theory", "'exact'", "'classic'"]),
+    (_set("solve.theory", "kalker"), ["solve.theory", "'kalker'", "'classic'", "'exact'"]),
     (_set("solve.method", "fast"), ["solve.method", "'fast'", "'closed_form'"]),
     (_set("solve.grid", [1, 40]), ["solve.grid", "n_xi", "1", ">= 2"]),
     (_set("solve.grid", [100, 0]), ["solve.grid", "n_eta", ">= 1"]),
@@ -494,8 +494,8 @@ def test_overrides_apply_and_revalidate():
         s.with_overrides(["tyre.mu=fast"])
     with pytest.raises(ValueError, match=r"tyre\.colour is not a known key"):
         s.with_overrides(["tyre.colour=1"])
-    with pytest.raises(ValueError, match=r"solve\.theory = 'exact'"):
-        s.with_overrides(["solve.theory=exact"])
+    with pytest.raises(ValueError, match=r"solve\.theory = 'kalker'"):
+        s.with_overrides(["solve.theory=kalker"])
     with pytest.raises(ValueError, match="unknown section"):
         s.with_overrides([("wheel", "mu", 1.0)])
 

@@ -121,9 +121,11 @@ def test_surface_height_is_value_times_height_scale_and_xy_mapped(results, case,
     opts = DisplayOptions(quantity=quantity)
     scene = build_patch_scene(r, opts)
     hs = scene.info["height_scale"]
-    assert hs == pytest.approx(auto_height_scale(r.params, opts))
     f = r.fields
     val = {"qt": f.qt, "qx": f.qx, "qy": f.qy}[quantity]
+    assert hs == pytest.approx(auto_height_scale(r.params, opts, float(np.abs(val).max())))
+    if case == "mu_inf":  # no bound: the tallest stress stands at 0.6 a at most
+        assert float(np.abs(val).max()) * hs <= 0.6 * r.params.a * (1 + 1e-9)
     n_rows, n = f.x.shape
     v = scene.meshes["/patch/surface"].vertices.reshape(n_rows + 2, n, 3).astype(float)
     inner = v[1:-1]
@@ -297,7 +299,10 @@ def test_moment_extent_grows_with_mz():
 def test_items_switched_off_or_empty_are_omitted(results):
     r = results["rectangle"]
     s = build_patch_scene(
-        r, DisplayOptions(show_bound=False, show_bristles=False, show_edges=False, show_vectors=False)
+        r,
+        DisplayOptions(
+            show_bound=False, show_bristles=False, show_edges=False, show_vectors=False, show_wheel=False
+        ),
     )
     assert set(s.meshes) == {"/patch/surface"}
     assert s.lines == {} and s.labels == {}

@@ -3,22 +3,47 @@
 The shared scene (``server.scene``) holds only what every client sees alike (the up direction
 and the light); everything that depends on a client's inputs lives in ``client.scene`` and
 ``client.gui`` and is released when the client disconnects.
+
+One server may serve a whole class, so nothing a client sends may break it or another client's
+session. Every GUI message of a client passes :class:`InputGuard` before viser applies it: values
+a browser can never send (a wrong type, NaN or inf, an option that is not offered, a slider value
+outside the slider, a text longer than MAX_TEXT) are refused with a notification that names the
+control, the value and the valid range, and the control is set back; a client that floods the
+server with messages has the excess dropped. File uploads are refused unless they come from an
+upload control and are at most MAX_UPLOAD_BYTES. At most ``max_clients`` tabs get a session.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import gc
 import logging
+import math
+import numbers
 import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import viser
+import viser._messages as vmsg
 
-from ..scenario import Scenario, default_scenario
+from ..scenario import MAX_FILE_BYTES, Scenario, default_scenario
 from .session import ClientSession
 
 log = logging.getLogger(__name__)
+
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+MAX_CLIENTS = 64  # browser tabs with a session at one time; more get a "server full" page
+MAX_TEXT = 200  # characters in a text control
+MAX_UPLOAD_BYTES = MAX_FILE_BYTES  # an upload is a scenario file at most
+RATE = 100.0  # GUI messages per second a client may send on average (a browser sends <= 20/s/control)
+BURST = 200.0  # ... and in one burst
+SWITCH_INTERVAL = 0.001  # s, the interpreter's thread switch interval in a server process
+NOTIFY_INTERVAL = 2.0  # s between two "refused" notifications of one client
+RELEASE_EVERY = 20  # disconnects between two release_memory() calls (and when the last one leaves)
 
 
 def _warm_up() -> None:
@@ -27,6 +52,200 @@ def _warm_up() -> None:
     from ..core.steady import solve_numerical
 
     solve_numerical(table_6_1(), 0.05, 0.1, 1.0, n_xi=4, n_eta=2, fields=True)
+
+
+def _is_real(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+
+def check_gui_value(handle: Any, value: Any) -> tuple[str, bool] | None:
+    """Why ``value`` cannot come from the browser for ``handle``: ``(message, restore)`` or None.
+
+    ``restore`` is False for a finite slider value outside the slider (the slider's own number
+    box sends those while the user types, e.g. "1" on the way to "100"; the box clamps on blur),
+    True otherwise (the control is set back to the server's value)."""
+    label = getattr(handle, "label", None) or "control"
+    if isinstance(handle, viser.GuiButtonHandle):
+        return None
+    if isinstance(handle, (viser.GuiSliderHandle, viser.GuiNumberHandle)):
+        if not _is_real(value):
+            return f"{label} = {value!r} is not a number; valid: a finite number", True
+        try:
+            v = float(value)
+        except OverflowError:
+            v = math.nan
+        lo, hi = handle.min, handle.max
+        rng = f"{lo:g} to {hi:g}" if lo is not None and hi is not None else "finite"
+        if not math.isfinite(v):
+            return f"{label} = {value!r} is not finite; valid range: {rng}", True
+        if isinstance(handle, viser.GuiSliderHandle) and not (
+            lo - 1e-9 * max(1.0, abs(lo)) <= v <= hi + 1e-9 * max(1.0, abs(hi))
+        ):
+            return f"{label} = {value!r} is out of range; valid range: {rng}", False
+        return None
+    if isinstance(handle, viser.GuiCheckboxHandle):
+        if not isinstance(value, bool):
+            return f"{label} = {value!r} is not a boolean; valid values: true, false", True
+        return None
+    if isinstance(handle, viser.GuiDropdownHandle):
+        options = tuple(handle.options)
+        if not isinstance(value, str) or value not in options:
+            shown = repr(value) if len(repr(value)) <= 80 else repr(value)[:77] + "..."
+            return f"{label} = {shown} is not an option; valid: one of {len(options)} options", True
+        return None
+    if isinstance(handle, viser.GuiTextHandle):
+        if not isinstance(value, str):
+            return f"{label} = {value!r} is not text; valid: a string", True
+        if len(value) > MAX_TEXT:
+            return f"{label} has {len(value)} characters; valid: at most {MAX_TEXT}", True
+        return None
+    # other inputs (none in the explorer): the type the control holds
+    current = getattr(handle, "value", None)
+    if current is not None and not isinstance(value, (type(current), list, tuple)):
+        return f"{label} = {value!r} has the wrong type; valid: {type(current).__name__}", True
+    return None
+
+
+class InputGuard:
+    """Checks every GUI message and file upload of one client before viser handles it.
+
+    It replaces viser's handlers for ``GuiUpdateMessage``, ``FileTransferStartUpload`` and
+    ``FileTransferPart`` on the client's connection by wrappers that call the originals only for
+    acceptable messages (viser's GuiApi keeps its handlers as bound methods, registered on the
+    connection of ``client.gui``)."""
+
+    def __init__(self, client: viser.ClientHandle, max_upload: int = MAX_UPLOAD_BYTES):
+        self.client = client
+        self.gui = client.gui
+        self.max_upload = int(max_upload)
+        self.refused = 0
+        self.dropped = 0
+        self._tokens = BURST
+        self._t_tokens = time.monotonic()
+        self._last_notice = -math.inf
+        self._lock = threading.Lock()
+        iface = self.gui._websock_interface
+        self._iface = iface
+        self._orig_update = self.gui._handle_gui_updates
+        self._orig_start = self.gui._handle_file_transfer_start
+        self._orig_part = self.gui._handle_file_transfer_part
+        for cls, orig, new in (
+            (vmsg.GuiUpdateMessage, self._orig_update, self._on_update),
+            (vmsg.FileTransferStartUpload, self._orig_start, self._on_upload_start),
+            (vmsg.FileTransferPart, self._orig_part, self._on_upload_part),
+        ):
+            iface.unregister_handler(cls, orig)
+            iface.register_handler(cls, new)
+
+    # ------------------------------------------------------------------ helpers
+    def _take_token(self) -> bool:
+        with self._lock:
+            now = time.monotonic()
+            self._tokens = min(BURST, self._tokens + (now - self._t_tokens) * RATE)
+            self._t_tokens = now
+            if self._tokens < 1.0:
+                return False
+            self._tokens -= 1.0
+            return True
+
+    def _notify(self, body: str) -> None:
+        now = time.monotonic()
+        if now - self._last_notice < NOTIFY_INTERVAL:
+            return
+        self._last_notice = now
+        try:
+            self.client.add_notification("Input refused", body, color="red", auto_close_seconds=6.0)
+        except Exception:  # the client may be gone
+            log.debug("notification failed", exc_info=True)
+
+    def _restore(self, uuid: str, handle: Any) -> None:
+        """Send the server's value of the control back (the browser applied the refused one)."""
+        try:
+            self._iface.queue_message(vmsg.GuiUpdateMessage(uuid, {"value": handle.value}))
+        except Exception:
+            log.debug("restore failed", exc_info=True)
+
+    # ------------------------------------------------------------------ handlers
+    async def _on_update(self, client_id: int, message: vmsg.GuiUpdateMessage) -> None:
+        if not self._take_token():
+            self.dropped += 1
+            if self.dropped == 1 or self.dropped % 1000 == 0:
+                log.warning("client %s sends too many GUI messages: %d dropped", client_id, self.dropped)
+            self._notify(f"too many inputs; valid: at most {RATE:g} per second")
+            return
+        handle = self.gui._gui_input_handle_from_uuid.get(message.uuid)
+        updates = message.updates
+        if handle is None:
+            return  # unknown or removed control: viser ignores it too
+        if not isinstance(updates, dict) or set(updates) != {"value"}:
+            self.refused += 1
+            self._notify(f"{getattr(handle, 'label', 'control')}: only its value can be set")
+            return
+        problem = check_gui_value(handle, updates["value"])
+        if problem is not None:
+            self.refused += 1
+            msg, restore = problem
+            self._notify(msg + (f"; kept {handle.value!r}" if _is_real(handle.value) else ""))
+            if restore:
+                self._restore(message.uuid, handle)
+            return
+        await self._orig_update(client_id, message)
+
+    def _on_upload_start(self, client_id: int, message: vmsg.FileTransferStartUpload) -> None:
+        handle = self.gui._gui_input_handle_from_uuid.get(message.source_component_uuid)
+        size, parts = message.size_bytes, message.part_count
+        if not isinstance(handle, viser.GuiUploadButtonHandle):
+            self.refused += 1
+            self._notify("upload refused: this page has no upload control for it")
+            return
+        if not (_is_real(size) and _is_real(parts)) or not (
+            0 <= size <= self.max_upload and 0 <= parts <= max(1, size)
+        ):
+            self.refused += 1
+            self._notify(
+                f"upload of {size!r} bytes in {parts!r} parts refused; valid: at most "
+                f"{self.max_upload} bytes (1 MB)"
+            )
+            return
+        self._orig_start(client_id, message)
+
+    def _on_upload_part(self, client_id: int, message: vmsg.FileTransferPart) -> None:
+        states = self.gui._current_file_upload_states
+        state = states.get(message.transfer_uuid)
+        if state is None:
+            return
+        content = message.content
+        if not isinstance(content, (bytes, bytearray)) or (
+            state["transferred_bytes"] + len(content) > min(self.max_upload, state["total_bytes"])
+        ):
+            states.pop(message.transfer_uuid, None)  # drop what was buffered
+            self.refused += 1
+            self._notify(f"upload refused: more than the declared size or {self.max_upload} bytes")
+            return
+        self._orig_part(client_id, message)
+
+
+def release_memory() -> None:
+    """Collect reference cycles and hand freed heap pages back to the system (glibc's
+    ``malloc_trim``), so that the server's memory falls again after a class has left."""
+    gc.collect()
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
+def exposure_warning(host: str) -> str | None:
+    """The warning printed when the explorer listens beyond this machine (None for loopback)."""
+    if host in LOCAL_HOSTS:
+        return None
+    where = "all network interfaces" if host in ("", "0.0.0.0", "::") else host
+    return (
+        f"warning: the explorer listens on {where}: anyone who can reach this machine on the port "
+        "can use it (no password). Use it only on a trusted network (e.g. a classroom behind a "
+        "firewall); use --host 127.0.0.1 to keep it local."
+    )
 
 
 class ExplorerServer:
@@ -38,8 +257,15 @@ class ExplorerServer:
         host: str = "127.0.0.1",
         port: int = 8080,
         preset_dirs: tuple[Path, ...] = (),
+        max_clients: int = MAX_CLIENTS,
     ):
+        if isinstance(max_clients, bool) or not isinstance(max_clients, int) or max_clients < 1:
+            raise ValueError(f"max_clients = {max_clients!r} is out of range; valid range: integer >= 1")
         self.scenario = scenario if scenario is not None else default_scenario()
+        self.max_clients = max_clients
+        # renders hold the GIL for milliseconds; a short switch interval lets viser's event loop
+        # (inputs in, frames out) in between instead of every 5 ms, the default
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         _warm_up()
         self.preset_dirs = tuple(Path(p) for p in preset_dirs)
         self.server = viser.ViserServer(host=host, port=port, label="patchviz", verbose=False)
@@ -47,6 +273,9 @@ class ExplorerServer:
         self.server.gui.configure_theme(control_width="large", show_logo=False)
         self._lock = threading.Lock()
         self.sessions: dict[int, ClientSession] = {}
+        self.guards: dict[int, InputGuard] = {}
+        self.refused_full = 0
+        self._disconnects = 0
         self.server.on_client_connect(self._on_connect)
         self.server.on_client_disconnect(self._on_disconnect)
 
@@ -59,39 +288,72 @@ class ExplorerServer:
         return str(self.server.get_host())
 
     def _on_connect(self, client: viser.ClientHandle) -> None:
-        session = ClientSession(self, client, self.scenario)
+        guard = InputGuard(client)  # before any control exists
         with self._lock:
-            self.sessions[client.client_id] = session
+            full = len(self.sessions) >= self.max_clients
+            if full:
+                self.refused_full += 1
+            else:
+                self.guards[client.client_id] = guard
+        if full:
+            client.gui.add_markdown(
+                f"**The explorer is full** ({self.max_clients} tabs are open). "
+                "Close another tab or try again later."
+            )
+            return
+        try:
+            session = ClientSession(self, client, self.scenario)
+        except Exception:
+            with self._lock:
+                self.guards.pop(client.client_id, None)
+            log.exception("could not open a session for client %s", client.client_id)
+            return
+        with self._lock:
+            if client.client_id in self.guards:  # not disconnected meanwhile
+                self.sessions[client.client_id] = session
+                session = None
+        if session is not None:  # the client left while its session was built
+            session.close()
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             session = self.sessions.get(client.client_id)
+            self.guards.pop(client.client_id, None)
         if session is not None:
             session.close()  # stop its worker and drop its handles before forgetting it
         with self._lock:
             self.sessions.pop(client.client_id, None)
+            self._disconnects += 1
+            release = not self.sessions or self._disconnects % RELEASE_EVERY == 0
+        if release:
+            release_memory()
 
     def stop(self) -> None:
         with self._lock:
             sessions = list(self.sessions.values())
             self.sessions.clear()
+            self.guards.clear()
         for s in sessions:
             s.close()
         self.server.stop()
 
 
-def serve(scenario: Scenario | None = None, host: str = "127.0.0.1", port: int = 8080) -> int:
+def serve(
+    scenario: Scenario | None = None,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    max_clients: int = MAX_CLIENTS,
+) -> int:
     """Run the explorer until Ctrl-C; prints the URL. Returns the exit status."""
-    app = ExplorerServer(scenario, host=host, port=port)
-    shown = "localhost" if host in ("127.0.0.1", "localhost", "::1") else host
+    app = ExplorerServer(scenario, host=host, port=port, max_clients=max_clients)
+    warning = exposure_warning(host)
+    if warning is None:
+        shown = "localhost"
+    else:
+        shown = "<this machine's address>" if host in ("", "0.0.0.0", "::") else host
     print(f"patchviz explorer: http://{shown}:{app.port}  (Ctrl-C to stop)", flush=True)
-    if host not in ("127.0.0.1", "localhost", "::1"):
-        print(
-            f"warning: the explorer listens on {host}, reachable from other machines; "
-            "use --host 127.0.0.1 to keep it local",
-            file=sys.stderr,
-            flush=True,
-        )
+    if warning is not None:
+        print(warning, file=sys.stderr, flush=True)
     try:
         while True:
             time.sleep(1.0)

@@ -24,15 +24,17 @@ import trimesh
 import viser
 
 from .. import api, sweeps
-from ..core import slips
+from ..core import exact, slips
 from ..core.params import area_factor
 from ..equations import equation_images
 from ..presets import PresetEntry, list_presets, load_preset, save_user_preset
 from ..scenario import Scenario, scenario_from_dict
-from ..viz.plots import make_plot_data, uplot_kwargs
-from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene
+from ..sweeps import Curve, CurveFamily
+from ..viz.plots import make_overlay_plot_data, make_plot_data, uplot_kwargs
+from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, wheel_pose
+from .export_panel import ExportPanel
 from .transient_panel import TransientPanel, TransientRequest
-from .worker import LatestValueWorker
+from .worker import BUSY_WAITING, LatestValueWorker, render_load
 
 if TYPE_CHECKING:
     from .server import ExplorerServer
@@ -48,13 +50,23 @@ LABEL_TO_DEFINITION = {v: k for k, v in DEFINITION_LABELS.items()}
 QUANTITY_LABELS = {"qt": "|qt| total shear stress", "qx": "qx longitudinal", "qy": "qy lateral"}
 LABEL_TO_QUANTITY = {v: k for k, v in QUANTITY_LABELS.items()}
 METHOD_LABELS = {"auto": "auto", "closed_form": "closed form", "numerical": "numerical"}
+THEORY_LABELS = {"classic": "classic", "exact": "exact (Ch. 5)"}
+SLIP_CONTROLS = ("sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "phi_gamma", "gamma_deg", "phi_psi")
+LABEL_TO_THEORY = {v: k for k, v in THEORY_LABELS.items()}
+GAMMA_MAX_DEG = 75.0  # range of the camber slider (deg)
 LABEL_TO_METHOD = {v: k for k, v in METHOD_LABELS.items()}
 STIFFNESS_LABELS = ("Cσ (N)", "k (N/m³)")
 COARSE_GRID = (50, 16)
+BUSY_GRID = (24, 8)  # the interactive grid while many clients wait for the render gate
 PLOT_GRID_INTERACTIVE = (30, 8)
 PLOT_GRID_REST = (60, 16)
 PLOT_INTERVAL = 0.1  # s: plots refresh at most ~10 times a second while a slider moves
 PLOT_N = 81
+# the exact theory (Ch. 5) sweeps trajectories node by node: coarser plot grids and fewer points
+PLOT_GRID_EXACT_INTERACTIVE = (24, 8)
+PLOT_GRID_EXACT_REST = (40, 12)
+PLOT_N_EXACT = 41
+PLOT_N_EXACT_REST = 61
 TRANSLATIONAL_KEYS = frozenset({"sigma_x", "sigma_y", "kappa_x", "kappa_y", "alpha", "alpha_deg"})
 SPIN_KEYS = frozenset({"phi", "phi_gamma", "phi_psi"})
 EQUATION_DIR = Path(__file__).resolve().parents[1] / "static" / "equations"
@@ -79,6 +91,32 @@ def _others(current: float, refs: tuple[float, ...], n: int = 3) -> tuple[float,
         out.append(extra)
         extra *= 1.5
     return tuple(out)
+
+
+def _camber(scn: Scenario) -> float:
+    """The scenario's camber angle γ = arcsin(ϕγ Rr/(1 − εγ)) (1.12b), rad (γ as given for
+    geometrical slips); NaN when no camber angle gives its camber spin."""
+    g = wheel_pose(scn.tyre, scn.slip.sigma_x, scn.slip.sigma_y, scn.slip.phi_gamma).gamma
+    return math.nan if g is None else g
+
+
+def _longitudinal_families(
+    scn: Scenario, lateral: tuple[float, ...], definition: str, n: int, long_max: float = 0.9
+) -> tuple[CurveFamily, CurveFamily]:
+    """Fx and Mz against σx (or κx) at constant lateral slip, one batched sweep: the longitudinal
+    curves and the Mz-σx plot of Figs. 5.3b, 5.4b."""
+    lk = "sigma_x" if definition == "theoretical" else "kappa_x"
+    yk = {"theoretical": "sigma_y", "practical": "kappa_y", "geometrical": "alpha_deg"}[definition]
+    xs = np.linspace(-long_max, long_max, n)
+    r = api.sweep(scn, **{yk: np.asarray(lateral, dtype=float), lk: xs})
+    fx = tuple(Curve(lk, "Fx", xs, np.asarray(r.Fx[i]), {yk: float(v)}) for i, v in enumerate(lateral))
+    mz = tuple(Curve(lk, "Mz", xs, np.asarray(r.Mz[i]), {yk: float(v)}) for i, v in enumerate(lateral))
+    return (
+        CurveFamily("Fx_longitudinal", "Longitudinal force against longitudinal slip", "Fig. 3.2", fx),
+        CurveFamily(
+            "Mz_longitudinal", "Self-aligning moment against longitudinal slip", "Figs. 5.3b, 5.4b", mz
+        ),
+    )
 
 
 def _fmt(v: float, unit: str = "", digits: int = 4) -> str:
@@ -109,9 +147,11 @@ class ClientSession:
         self._last_colorbar: Any = None
         self._last_legend: Any = None
         self._nodes: dict[str, tuple[Any, str, Any]] = {}
+        self._sent: dict[str, Any] = {}  # the last values sent per node, to skip unchanged ones
         self._plots: dict[str, Any] = {}
         self._sweep_cache: dict[str, tuple[Any, Any]] = {}
         self._presets: list[PresetEntry] = []
+        self._chi_gamma = 0.0  # camber ratio ϕγ/ϕ kept while the classic controls set the total ϕ
         self.renders = 0
         self.last_result: Any = None
         self.last_run: Any = None
@@ -126,8 +166,10 @@ class ClientSession:
         """Stop the worker and drop references (the client's GUI and scene go with it)."""
         self._closed = True
         self.transient.close()
+        self.export.close()
         self.worker.stop()
         self._nodes.clear()
+        self._sent.clear()
         self._plots.clear()
         self._sweep_cache.clear()
         self.h = {}
@@ -135,9 +177,10 @@ class ClientSession:
     def _set_camera(self) -> None:
         a = self.scenario.tyre.a
         # from the right of the tyre (book +y), a little behind and above: the direction of
-        # motion x runs to the right of the screen
-        self.client.camera.position = (-0.9 * a, -2.6 * a, 2.1 * a)
-        self.client.camera.look_at = (0.0, 0.0, 0.1 * a)
+        # motion x runs to the right of the screen; far enough to take in the wheel outline
+        # (drawn with radius min(Rr, 1.2 a), up to 2.4 a tall) above the patch
+        self.client.camera.position = (-1.3 * a, -3.6 * a, 2.9 * a)
+        self.client.camera.look_at = (0.0, 0.0, 0.45 * a)
 
     # ------------------------------------------------------------------ GUI
     def _build_gui(self) -> None:
@@ -154,6 +197,9 @@ class ClientSession:
         tabs = gui.add_tab_group()
 
         with tabs.add_tab("Explore", viser.Icon.ADJUSTMENTS):
+            h["theory"] = gui.add_dropdown(
+                "Theory", tuple(THEORY_LABELS.values()), initial_value=THEORY_LABELS["classic"]
+            )
             with gui.add_folder("Slip"):
                 h["definition"] = gui.add_dropdown(
                     "Slip definition",
@@ -165,8 +211,9 @@ class ClientSession:
                 h["kappa_x"] = gui.add_slider("κx longitudinal (-)", -0.9, 0.9, 0.005, 0.0)
                 h["alpha_deg"] = gui.add_slider("α slip angle (deg)", -45.0, 45.0, 0.1, 0.0)
                 h["phi"] = gui.add_slider("ϕ spin (1/m)", -40.0, 40.0, 0.1, 0.0)
-                h["gamma_deg"] = gui.add_slider("γ camber (deg)", -60.0, 60.0, 0.5, 0.0)
-                h["phi_psi"] = gui.add_slider("ϕψ turn spin (1/m)", -40.0, 40.0, 0.1, 0.0)
+                h["phi_gamma"] = gui.add_slider("ϕγ camber spin (1/m)", -40.0, 40.0, 0.01, 0.0)
+                h["gamma_deg"] = gui.add_slider("γ camber (deg)", -GAMMA_MAX_DEG, GAMMA_MAX_DEG, 0.5, 0.0)
+                h["phi_psi"] = gui.add_slider("ϕψ turn spin (1/m)", -40.0, 40.0, 0.01, 0.0)
             with gui.add_folder("Friction and load"):
                 h["mu"] = gui.add_slider("μ friction (-)", 0.1, 2.0, 0.01, 1.0)
                 h["mu_inf"] = gui.add_checkbox("μ = ∞ (vanishing sliding)", False)
@@ -215,9 +262,13 @@ class ClientSession:
             h["magnification"] = gui.add_slider("Bristle magnification (0 = auto)", 0.0, 500.0, 1.0, 0.0)
             h["show_edges"] = gui.add_checkbox("Edges", True)
             h["show_vectors"] = gui.add_checkbox("Force Ft and moment Mz", True)
+            h["show_trajectories"] = gui.add_checkbox("Trajectories and Cγ (exact theory)", True)
+            h["show_domains"] = gui.add_checkbox("Domains P1, P2, P3 (exact theory)", True)
+            h["show_wheel"] = gui.add_checkbox("Wheel outline (tilted by γ, turned by α)", True)
             h["opacity"] = gui.add_slider("Surface opacity", 0.2, 1.0, 0.05, 1.0)
 
         self.transient = TransientPanel(self, tabs.add_tab("Transient", viser.Icon.PLAYER_PLAY))
+        self.export = ExportPanel(self, tabs.add_tab("Export", viser.Icon.DOWNLOAD))
 
         with tabs.add_tab("Presets", viser.Icon.FOLDER):
             self._presets = list_presets(self.app.preset_dirs)
@@ -231,14 +282,15 @@ class ClientSession:
             self._equations = gui.add_markdown("", image_root=EQUATION_DIR)
 
         for name in (
-            "sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "gamma_deg", "phi_psi", "mu", "Fz",
-            "a", "b", "aniso", "eps_gamma", "n_xi", "n_eta", "magnification", "opacity",
+            "sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "phi_gamma", "gamma_deg", "phi_psi", "mu",
+            "Fz", "a", "b", "aniso", "eps_gamma", "n_xi", "n_eta", "magnification", "opacity",
         ):  # fmt: skip
             h[name].on_update(self._callback(name, interactive=True))
         for name in (
-            "definition", "mu_inf", "shape", "thin", "stiff_mode", "C_sigma", "k", "Rr", "method", "quantity",
-            "compliant", "Cx", "Cy",
+            "theory", "definition", "mu_inf", "shape", "thin", "stiff_mode", "C_sigma", "k", "Rr", "method",
+            "quantity", "compliant", "Cx", "Cy",
             "show_bound", "show_pressure", "show_bristles", "show_edges", "show_vectors",
+            "show_trajectories", "show_domains", "show_wheel",
         ):  # fmt: skip
             h[name].on_update(self._callback(name, interactive=False))
         h["preset"].on_update(self._on_preset)
@@ -254,6 +306,7 @@ class ClientSession:
             "lateral_Fy",
             "lateral_Mz",
             "longitudinal_Fx",
+            "longitudinal_Mz",
             "gough",
             "spin_Fy",
             "spin_Mz",
@@ -280,6 +333,24 @@ class ClientSession:
     def _definition(self) -> str:
         return LABEL_TO_DEFINITION.get(self.h["definition"].value, "theoretical")
 
+    def _theory(self) -> str:
+        return LABEL_TO_THEORY.get(self.h["theory"].value, "classic")
+
+    def _spin_values(self, changed: str) -> dict[str, float]:
+        """The spin keys of theoretical or practical slips from the controls: camber spin ϕγ and
+        turn spin ϕψ (1.7) with the exact theory; the total ϕ with the classic one, split with
+        the last camber ratio χγ = ϕγ/ϕ (1.8). A switch of theory keeps the current spins."""
+        h = self.h
+        if changed == "theory":
+            s = self.scenario.slip
+            return {"phi": s.phi} if s.phi_gamma == 0.0 else {"phi_gamma": s.phi_gamma, "phi_psi": s.phi_psi}
+        if self._theory() == "exact":
+            return {"phi_gamma": h["phi_gamma"].value, "phi_psi": h["phi_psi"].value}
+        phi = float(h["phi"].value)
+        if self._chi_gamma == 0.0:
+            return {"phi": phi}
+        return {"phi_gamma": self._chi_gamma * phi, "phi_psi": (1.0 - self._chi_gamma) * phi}
+
     def _controls_to_dict(self, changed: str) -> dict[str, Any]:
         """The scenario dict the controls describe (not yet validated)."""
         h = self.h
@@ -288,9 +359,11 @@ class ClientSession:
         if changed == "definition":
             slip = self._convert_slip(definition)
         elif definition == "theoretical":
-            slip = {"sigma_x": h["sigma_x"].value, "sigma_y": h["sigma_y"].value, "phi": h["phi"].value}
+            slip = {"sigma_x": h["sigma_x"].value, "sigma_y": h["sigma_y"].value}
+            slip.update(self._spin_values(changed))
         elif definition == "practical":
-            slip = {"kappa_x": h["kappa_x"].value, "alpha_deg": h["alpha_deg"].value, "phi": h["phi"].value}
+            slip = {"kappa_x": h["kappa_x"].value, "alpha_deg": h["alpha_deg"].value}
+            slip.update(self._spin_values(changed))
         else:
             slip = {
                 "kappa_x": h["kappa_x"].value, "alpha_deg": h["alpha_deg"].value,
@@ -323,7 +396,7 @@ class ClientSession:
             tyre["Cx"], tyre["Cy"] = float(h["Cx"].value), float(h["Cy"].value)
         d["tyre"] = tyre
         d["solve"] = {
-            "theory": "classic",
+            "theory": self._theory(),
             "method": LABEL_TO_METHOD.get(h["method"].value, "auto"),
             "grid": [int(h["n_xi"].value), int(h["n_eta"].value)],
         }
@@ -332,14 +405,15 @@ class ClientSession:
     def _convert_slip(self, definition: str) -> dict[str, float]:
         """The current operating point expressed in another slip definition (1.9)-(1.12)."""
         s, t = self.scenario.slip, self.scenario.tyre
+        spin = {"phi": s.phi} if s.phi_gamma == 0.0 else {"phi_gamma": s.phi_gamma, "phi_psi": s.phi_psi}
         if definition == "theoretical":
-            return {"sigma_x": s.sigma_x, "sigma_y": s.sigma_y, "phi": s.phi}
+            return {"sigma_x": s.sigma_x, "sigma_y": s.sigma_y, **spin}
         sx = min(s.sigma_x, 0.95)
         kx, ky = slips.theoretical_to_practical(sx, s.sigma_y)
         alpha = math.degrees(math.atan(float(ky)))
         if definition == "practical":
-            return {"kappa_x": float(kx), "alpha_deg": alpha, "phi": s.phi}
-        limit = (1.0 - t.eps_gamma) / t.Rr * math.sin(math.radians(60.0))
+            return {"kappa_x": float(kx), "alpha_deg": alpha, **spin}
+        limit = (1.0 - t.eps_gamma) / t.Rr * math.sin(math.radians(GAMMA_MAX_DEG))
         pg = max(-limit, min(limit, s.phi_gamma))
         gamma = math.degrees(float(slips.camber_from_spin(pg, t.Rr, t.eps_gamma)))
         return {"kappa_x": float(kx), "alpha_deg": alpha, "gamma_deg": gamma, "phi_psi": s.phi - pg}
@@ -356,6 +430,9 @@ class ClientSession:
             bristle_magnification=None if mag <= 0.0 else mag,
             show_edges=bool(h["show_edges"].value),
             show_vectors=bool(h["show_vectors"].value),
+            show_trajectories=bool(h["show_trajectories"].value),
+            show_domains=bool(h["show_domains"].value),
+            show_wheel=bool(h["show_wheel"].value),
             surface_opacity=float(h["opacity"].value),
         )
 
@@ -367,9 +444,15 @@ class ClientSession:
             s, t = scn.slip, scn.tyre
             vals = dict(s.values)
             h["definition"].value = DEFINITION_LABELS[s.definition]
-            th = {"sigma_x": s.sigma_x, "sigma_y": s.sigma_y, "phi": s.phi}
+            h["theory"].value = THEORY_LABELS.get(scn.solve.theory, THEORY_LABELS["classic"])
+            if s.phi != 0.0:
+                self._chi_gamma = s.phi_gamma / s.phi
+            elif s.phi_gamma == 0.0:
+                self._chi_gamma = 0.0
+            th = {"sigma_x": s.sigma_x, "sigma_y": s.sigma_y, "phi": s.phi, "phi_gamma": s.phi_gamma,
+                  "phi_psi": s.phi_psi}  # fmt: skip
             conv = self._convert_slip("geometrical") if s.definition != "geometrical" else {}
-            for key in ("sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "gamma_deg", "phi_psi"):
+            for key in SLIP_CONTROLS:
                 if key in vals:
                     v = vals[key]
                 elif key == "alpha_deg" and "alpha" in vals:
@@ -438,8 +521,11 @@ class ClientSession:
         d = self._definition()
         h["sigma_x"].visible = h["sigma_y"].visible = d == "theoretical"
         h["kappa_x"].visible = h["alpha_deg"].visible = d != "theoretical"
-        h["phi"].visible = d != "geometrical"
-        h["gamma_deg"].visible = h["phi_psi"].visible = d == "geometrical"
+        ex = self._theory() == "exact"
+        h["phi"].visible = d != "geometrical" and not ex
+        h["phi_gamma"].visible = d != "geometrical" and ex
+        h["gamma_deg"].visible = d == "geometrical"
+        h["phi_psi"].visible = d == "geometrical" or ex
         cs = h["stiff_mode"].value == STIFFNESS_LABELS[0]
         h["C_sigma"].visible = cs
         h["k"].visible = not cs
@@ -456,18 +542,21 @@ class ClientSession:
         with self._lock:
             try:
                 if name in ("quantity", "show_bound", "show_pressure", "show_bristles", "magnification",
-                            "show_edges", "show_vectors", "opacity"):  # fmt: skip
+                            "show_edges", "show_vectors", "opacity", "show_trajectories", "show_domains",
+                            "show_wheel"):  # fmt: skip
                     self.display = self._display_from_controls()
                     self._submit(interactive)
                     return
                 d = self._controls_to_dict(name)
                 scn = scenario_from_dict(d)
+                if scn.solve.theory == "exact":  # thin tyre, or Cγ inside the patch (5.27)
+                    exact.check_admissible(scn.tyre, scn.slip.phi_gamma)
             except ValueError as exc:
                 self._notify_error("Invalid input", exc)
                 self._sync_controls()  # the last valid state stays on screen
                 return
             self.scenario = scn
-            if name in ("definition", "stiff_mode", "mu_inf", "shape", "thin"):
+            if name in ("definition", "stiff_mode", "mu_inf", "shape", "thin", "theory"):
                 self._sync_controls()
             self._submit(interactive)
 
@@ -516,6 +605,8 @@ class ClientSession:
                 h["quantity"].value = QUANTITY_LABELS["qt"]
                 h["show_bound"].value, h["show_pressure"].value, h["show_bristles"].value = True, False, True
                 h["show_edges"].value, h["show_vectors"].value = True, True
+                for k in ("show_trajectories", "show_domains", "show_wheel"):
+                    h[k].value = True
                 h["magnification"].value, h["opacity"].value = 0.0, 1.0
             finally:
                 self._syncing = False
@@ -541,26 +632,33 @@ class ClientSession:
             return
         scn = req.scenario
         n_xi, n_eta = scn.solve.grid
-        if coarse and (n_xi > COARSE_GRID[0] or n_eta > COARSE_GRID[1]):
-            scn = scn.with_solve(grid=[min(n_xi, COARSE_GRID[0]), min(n_eta, COARSE_GRID[1])])
+        load = render_load()  # other clients waiting to render: frames get cheaper while they queue
+        cg = BUSY_GRID if load >= BUSY_WAITING else COARSE_GRID
+        if coarse and (n_xi > cg[0] or n_eta > cg[1]):
+            scn = scn.with_solve(grid=[min(n_xi, cg[0]), min(n_eta, cg[1])])
         try:
             result = api.solve(scn)
-            scene = build_patch_scene(result, req.display)
+            scene = build_patch_scene(result, req.display, camber=_camber(scn))
         except ValueError as exc:
             self._notify_error("Cannot solve", exc)
             return
         static_key = (scn.tyre, req.display)
         static = build_static_scene(scn.tyre, req.display) if static_key != self._last_static_key else None
         now = time.monotonic()
-        do_plots = (not coarse) or (now - self._last_plot_time >= PLOT_INTERVAL)
-        plots = self._plot_data(req.scenario, result, coarse) if do_plots else None
+        do_plots = (not coarse) or (now - self._last_plot_time >= PLOT_INTERVAL * (1 + load))
+        plots = None
+        if do_plots:
+            try:
+                plots = self._plot_data(req.scenario, result, coarse)
+            except ValueError as exc:  # a sweep the theory does not admit: keep the old plots
+                log.info("plots not updated: %s", exc)
         eq_key = (result.model, scn.tyre.shape, scn.tyre.thin)
         with self.client.atomic():
             if static is not None:
                 self._write_scene(static, prefix="/road")
                 self._last_static_key = static_key
             self._write_scene(scene, prefix="/patch")
-            self._readout.content = self._readout_html(result)
+            self._readout.content = self._readout_html(result, scn)
             self._write_legend(scene)
             if plots is not None:
                 self._write_plots(plots)
@@ -585,7 +683,7 @@ class ClientSession:
             snap = panel.snapshot(run, req.transient.s_bar)
             if snap is None:  # no full contact patch: show the steady state of the slips
                 snap = api.solve(tscn)
-            scene = build_patch_scene(snap, req.display)
+            scene = build_patch_scene(snap, req.display, camber=_camber(tscn))
             plots = panel.plot_updates(run, req.transient.s_bar)
         except ValueError as exc:
             self._notify_error("Cannot run the transient", exc)
@@ -597,7 +695,7 @@ class ClientSession:
                 self._write_scene(static, prefix="/road")
                 self._last_static_key = static_key
             self._write_scene(scene, prefix="/patch")
-            self._readout.content = self._readout_html(snap)
+            self._readout.content = self._readout_html(snap, tscn)
             self._write_legend(scene)
             panel.write_plots(plots)
             panel.readout.content = panel.readout_md(run, req.transient.s_bar)
@@ -637,8 +735,12 @@ class ClientSession:
             old = self._nodes.get(name)
             if old is not None and old[1] == "lines":  # update in place: no new handle
                 handle = old[0]
-                handle.points = ln.points
-                handle.colors = ln.colors
+                last = self._sent.get(name)  # skip unchanged arrays (most edges do not move)
+                if last is None or not np.array_equal(last[0], ln.points):
+                    handle.points = ln.points
+                if last is None or not np.array_equal(last[1], ln.colors):
+                    handle.colors = ln.colors
+                self._sent[name] = (ln.points, ln.colors)
                 if old[2] != ln.thickness:
                     handle.thickness = ln.thickness
                 self._nodes[name] = (handle, "lines", ln.thickness)
@@ -649,6 +751,7 @@ class ClientSession:
                 name, ln.points, ln.colors, thickness=ln.thickness, thickness_units="screen"
             )
             self._nodes[name] = (handle, "lines", ln.thickness)
+            self._sent[name] = (ln.points, ln.colors)
         for name, lb in scene.labels.items():
             seen.add(name)
             old = self._nodes.get(name)
@@ -656,15 +759,19 @@ class ClientSession:
             if old is not None and old[1] == "label":
                 if old[2] != lb.text:
                     old[0].text = lb.text
-                old[0].position = pos
+                if self._sent.get(name) != pos:
+                    old[0].position = pos
+                    self._sent[name] = pos
                 self._nodes[name] = (old[0], "label", lb.text)
                 continue
             if old is not None:
                 old[0].remove()
             handle = api_.add_label(name, lb.text, position=pos)
             self._nodes[name] = (handle, "label", lb.text)
+            self._sent[name] = pos
         for name in [n for n in self._nodes if n.startswith(prefix) and n not in seen]:
             self._nodes.pop(name)[0].remove()
+            self._sent.pop(name, None)
 
     def _write_legend(self, scene: SceneData) -> None:
         items = "".join(
@@ -695,9 +802,20 @@ class ClientSession:
 
     # ------------------------------------------------------------------ plots
     def _plot_data(self, scn: Scenario, result: Any, coarse: bool) -> dict[str, Any]:
-        grid = PLOT_GRID_INTERACTIVE if coarse else PLOT_GRID_REST
+        """Plot data from the cached sweeps. With the exact theory (Ch. 5) the sweeps run on a
+        coarser grid with fewer points (they trace every node's trajectory), and the friction
+        circle and the Mz-σx plot overlay the classic theory's curves (dashed), as in Figs. 5.3
+        and 5.4; each family is cached per tyre, theory and spin (the swept keys excluded)."""
+        ex = scn.solve.theory == "exact"
         n_xi, n_eta = scn.solve.grid
+        if ex:
+            grid = PLOT_GRID_EXACT_INTERACTIVE if coarse else PLOT_GRID_EXACT_REST
+            n_pts = PLOT_N_EXACT if coarse else PLOT_N_EXACT_REST
+        else:
+            grid, n_pts = (PLOT_GRID_INTERACTIVE if coarse else PLOT_GRID_REST), PLOT_N
         pscn = scn.with_solve(grid=[min(n_xi, grid[0]), min(n_eta, grid[1])])
+        cgrid = PLOT_GRID_INTERACTIVE if coarse else PLOT_GRID_REST
+        cscn = scn.with_solve(theory="classic", grid=[min(n_xi, cgrid[0]), min(n_eta, cgrid[1])])
         d = scn.slip.definition
         pdef = "theoretical" if d == "theoretical" else "geometrical"
         vals = dict(scn.slip.values)
@@ -715,27 +833,50 @@ class ClientSession:
         out: dict[str, Any] = {}
         lats, lons = (lat, *ref_lat), (lon, *ref_lon)
         fc = self._sweep_cached(
-            "fc", pscn, TRANSLATIONAL_KEYS, (pdef, lats),
-            lambda: sweeps.friction_circle(pscn, lateral=lats, definition=pdef, n=PLOT_N),
+            "fc", pscn, TRANSLATIONAL_KEYS, (pdef, lats, n_pts),
+            lambda: sweeps.friction_circle(pscn, lateral=lats, definition=pdef, n=n_pts),
         )  # fmt: skip
-        out["friction_circle"] = make_plot_data(fc, marker=(Fx, Fy))
+        if ex:
+            fc_c = self._sweep_cached(
+                "fc_classic", cscn, TRANSLATIONAL_KEYS, (pdef, lats),
+                lambda: sweeps.friction_circle(cscn, lateral=lats, definition=pdef, n=PLOT_N),
+            )  # fmt: skip
+            out["friction_circle"] = make_overlay_plot_data(fc, fc_c, marker=(Fx, Fy))
+        else:
+            out["friction_circle"] = make_plot_data(fc, marker=(Fx, Fy))
         fy, mz, gough = self._sweep_cached(
-            "lat", pscn, TRANSLATIONAL_KEYS, (pdef, lons),
-            lambda: sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=PLOT_N),
+            "lat", pscn, TRANSLATIONAL_KEYS, (pdef, lons, n_pts),
+            lambda: sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=n_pts),
         )  # fmt: skip
         out["lateral_Fy"] = make_plot_data(fy, marker=(lat_marker, Fy))
         out["lateral_Mz"] = make_plot_data(mz, marker=(lat_marker, Mz))
         out["gough"] = make_plot_data(gough, marker=(Fy, Mz))
-        fx = self._sweep_cached(
-            "lon", pscn, TRANSLATIONAL_KEYS, (pdef, lats[:3]),
-            lambda: sweeps.longitudinal_curves(pscn, lateral=lats[:3], definition=pdef, n=PLOT_N),
+        fx, mzx = self._sweep_cached(
+            "lon", pscn, TRANSLATIONAL_KEYS, (pdef, lats[:3], n_pts),
+            lambda: _longitudinal_families(pscn, lats[:3], pdef, n_pts),
         )  # fmt: skip
         out["longitudinal_Fx"] = make_plot_data(fx, marker=(lon, Fx))
+        if ex:
+            _, mzx_c = self._sweep_cached(
+                "lon_classic", cscn, TRANSLATIONAL_KEYS, (pdef, lats[:3]),
+                lambda: _longitudinal_families(cscn, lats[:3], pdef, PLOT_N),
+            )  # fmt: skip
+            out["longitudinal_Mz"] = make_overlay_plot_data(mzx, mzx_c, marker=(lon, Mz))
+        else:
+            out["longitudinal_Mz"] = make_plot_data(mzx, marker=(lon, Mz))
         spin_active = abs(s.phi) > 0.0 or scn.tyre.thin
         if spin_active:
+            phi_max = None
+            if ex and d != "geometrical" and s.phi != 0.0 and s.phi_gamma != 0.0:
+                # a swept total ϕ keeps χγ = ϕγ/ϕ: stay within |ϕγ| b < 1 (5.27)
+                lim = 0.95 / (abs(s.phi_gamma / s.phi) * scn.tyre.b)
+                top = 10.0 * scn.tyre.phi_cr if math.isfinite(scn.tyre.phi_cr) else 40.0
+                phi_max = min(top, lim, max(abs(s.phi), 1e-9) * 1e3)
+            n_spin = 2 * n_pts + 1
             sfy, smz = self._sweep_cached(
-                "spin", pscn, SPIN_KEYS, (), lambda: sweeps.spin_curves(pscn, n=2 * PLOT_N + 1)
-            )
+                "spin", pscn, SPIN_KEYS, (phi_max, n_spin),
+                lambda: sweeps.spin_curves(pscn, phi_max=phi_max, n=n_spin),
+            )  # fmt: skip
             key_val = vals.get("phi_psi", s.phi) if d == "geometrical" else s.phi
             out["spin_Fy"] = make_plot_data(sfy, marker=(key_val, Fy))
             out["spin_Mz"] = make_plot_data(smz, marker=(key_val, Mz))
@@ -801,7 +942,7 @@ class ClientSession:
             parts.append(f"*What to look at:* {m['note']}")
         return "\n\n".join(parts)
 
-    def _readout_html(self, r: Any) -> str:
+    def _readout_html(self, r: Any, scn: Scenario | None = None) -> str:
         if r is None:
             return "<div>solving…</div>"
         p = r.params
@@ -814,6 +955,17 @@ class ClientSession:
             ("σcr", _fmt(p.sigma_cr, "", 3)), ("ϕcr", _fmt(p.phi_cr, "1/m", 3)),
             ("route", f"{html.escape(r.method.replace('_', ' '))} ({html.escape(r.model)})"),
         ]  # fmt: skip
+        if scn is not None:
+            s = scn.slip
+            gamma = _camber(scn)
+            rows[-1:-1] = [
+                ("theory", html.escape(THEORY_LABELS.get(scn.solve.theory, scn.solve.theory))),
+                ("ϕγ camber spin", _fmt(s.phi_gamma, "1/m")), ("ϕψ turn spin", _fmt(s.phi_psi, "1/m")),
+                ("γ camber", _fmt(math.degrees(gamma), "°", 3)),
+            ]  # fmt: skip
+            c = exact.cambering_centre(s.phi_gamma)
+            if scn.solve.theory == "exact" and c is not None:
+                rows.insert(-1, ("Cγ at y", _fmt(float(c[1]), "m", 3)))
         cells = "".join(
             f'<tr><td style="padding:1px 8px 1px 0;color:#555">{k}</td><td style="text-align:right;'
             f'font-variant-numeric:tabular-nums"><b>{v}</b></td></tr>'
@@ -823,7 +975,9 @@ class ClientSession:
 
     def _equations_md(self, r: Any) -> str:
         p = r.params
-        model = "numerical" if r.method == "numerical" else r.model
+        model = r.model  # the exact theory's models have their own images
+        if getattr(r, "theory", "classic") != "exact" and r.method == "numerical":
+            model = "numerical"
         try:
             paths = equation_images(model, p.shape, p.thin)
         except (ValueError, KeyError, OSError):

@@ -133,6 +133,12 @@ class TransientPanel:
         """``base`` with a [transient] section from the controls (validated)."""
         h = self.h
         models = self.models()
+        if base.solve.theory == "exact" and not base.tyre.rigid_carcass and "full_contact_patch" in models:
+            raise ValueError(
+                "the exact theory's full contact patch transient (Sect. 5.1.2) assumes a rigid carcass, but "
+                "the Tyre tab sets a compliant one (C′x, C′y); valid: untick 'Compliant carcass' or use the "
+                "classic theory"
+            )
         if base.tyre.rigid_carcass:
             models = [m for m in models if m not in NEEDS_COMPLIANT]
         if not models:
@@ -296,7 +302,8 @@ class TransientPanel:
         return run, True
 
     def snapshot(self, run: Any, s_bar: float) -> SteadyResult | None:
-        """The full contact patch's state at s = s̄·2a as a result the scene builder draws."""
+        """The full contact patch's state at s = s̄·2a as a result the scene builder draws; for the
+        exact theory (Sect. 5.1.2) with its spins ϕγ, ϕψ at s, so the trajectories are drawn."""
         full = run.full
         if full is None:
             return None
@@ -309,6 +316,16 @@ class TransientPanel:
         w = np.asarray(full.grid.weights) if hasattr(full.grid, "weights") else None
         adh = np.asarray(fields.adhesion, dtype=float)
         frac = float((adh * w).sum() / w.sum()) if w is not None and w.sum() > 0 else float(adh.mean())
+        if getattr(full, "theory", "classic") == "exact":
+            pg, pp = (float(np.interp(s, full.s, getattr(full, k))) for k in ("phi_gamma", "phi_psi"))
+            sx, sy = (float(np.interp(s, full.s, np.asarray(full.sigma)[:, j])) for j in range(2))
+            return SteadyResult(
+                params=p, sigma_x=np.asarray(sx), sigma_y=np.asarray(sy), phi=np.asarray(pg + pp),
+                Fx=np.asarray(Fx), Fy=np.asarray(Fy), Mz=np.asarray(Mz), adhesion_fraction=np.asarray(frac),
+                method="transient", model="exact_transient", equations=tuple(full.equations),
+                grid=full.grid, fields=fields, edges=tuple(edges), theory="exact",
+                phi_gamma=np.asarray(pg), phi_psi=np.asarray(pp),
+            )  # fmt: skip
         return SteadyResult(
             params=p, sigma_x=np.asarray(sp.sigma_x), sigma_y=np.asarray(sp.sigma_y), phi=np.asarray(sp.phi),
             Fx=np.asarray(Fx), Fy=np.asarray(Fy), Mz=np.asarray(Mz), adhesion_fraction=np.asarray(frac),
@@ -364,6 +381,8 @@ class TransientPanel:
             dx, dy = (float(np.interp(s, full.s, de[:, j])) for j in range(2))
             parts.append(f"σ′ = ({spx:.4f}, {spy:.4f})")
             parts.append(f"δ = ({dx * 1000:.3f}, {dy * 1000:.3f}) mm")
+            if getattr(full, "theory", "classic") == "exact":
+                parts.append("exact theory (Sect. 5.1.2): travelling edge γΣ = 0 (5.19)")
         missing = [m for m in self.models() if m not in run.models]
         if missing:
             parts.append("not run (need a compliant carcass): " + ", ".join(missing))

@@ -4,6 +4,14 @@ GUI callbacks only store the newest request; the worker thread always works on t
 so a burst of slider events can never let an old frame overwrite a newer one. Interactive
 requests (a slider being dragged) are rendered coarse; when no new request has arrived for
 ``rest`` seconds, the last request is rendered again at full resolution.
+
+All workers of a process share one :class:`RenderGate`: at most ``slots`` renders run at a time
+and waiting workers are admitted first come, first served. Rendering is CPU-bound Python (it holds
+the GIL), so thirty clients rendering at once would only share one core thirty ways, slow every
+frame thirty-fold and starve viser's event loop (which receives the inputs and sends the frames);
+through the gate each frame is rendered at full speed, clients take turns, and a worker that
+waited renders the newest request of its client, not the one that was pending when it started
+waiting.
 """
 
 from __future__ import annotations
@@ -17,12 +25,70 @@ from typing import Any
 log = logging.getLogger(__name__)
 
 
-class LatestValueWorker:
-    """Runs ``render(request, coarse: bool)`` on a background thread for the latest request."""
+RENDER_SLOTS = 1  # renders at a time in one process (they hold the GIL)
 
-    def __init__(self, render: Callable[[Any, bool], None], rest: float = 0.2, name: str = "patchviz-worker"):
+
+class RenderGate:
+    """A first-come-first-served gate of ``slots`` concurrent renders (a fair semaphore)."""
+
+    def __init__(self, slots: int = RENDER_SLOTS):
+        if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
+            raise ValueError(f"slots = {slots!r} is out of range; valid range: integer >= 1")
+        self.slots = slots
+        self._lock = threading.Lock()
+        self._busy = 0
+        self._queue: list[threading.Event] = []
+        self.waiting_peak = 0
+
+    @property
+    def waiting(self) -> int:
+        with self._lock:
+            return len(self._queue)
+
+    def acquire(self) -> None:
+        with self._lock:
+            if self._busy < self.slots and not self._queue:
+                self._busy += 1
+                return
+            ev = threading.Event()
+            self._queue.append(ev)
+            self.waiting_peak = max(self.waiting_peak, len(self._queue))
+        ev.wait()  # release() hands its slot over: _busy already counts this worker
+
+    def release(self) -> None:
+        with self._lock:
+            if self._queue:
+                self._queue.pop(0).set()
+            else:
+                self._busy -= 1
+
+    def __enter__(self) -> RenderGate:
+        self.acquire()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+DEFAULT_GATE = RenderGate()
+
+
+class LatestValueWorker:
+    """Runs ``render(request, coarse: bool)`` on a background thread for the latest request.
+
+    ``gate`` (default: the process-wide :data:`DEFAULT_GATE`; None for no gate) admits the render.
+    """
+
+    def __init__(
+        self,
+        render: Callable[[Any, bool], None],
+        rest: float = 0.2,
+        name: str = "patchviz-worker",
+        gate: RenderGate | None = DEFAULT_GATE,
+    ):
         self._render = render
         self._rest = rest
+        self._gate = gate
         self._cv = threading.Condition()
         self._pending: Any = None
         self._pending_interactive = False
@@ -75,22 +141,39 @@ class LatestValueWorker:
                         self._cv.wait()
                 if self._stopped:
                     return
-                if self._has_pending:
-                    request, interactive = self._pending, self._pending_interactive
-                    self._has_pending = False
-                    self._pending = None
-                    coarse = interactive
-                    self._needs_full = interactive
-                    last = request
-                else:
-                    request, coarse = last, False
-                    self._needs_full = False
-                self._busy = True
+                self._busy = True  # wait_idle() waits while the gate is awaited, too
+            gate = self._gate
+            if gate is not None:
+                gate.acquire()  # outside the lock: submit() keeps replacing the pending request
             try:
-                self._render(request, coarse)
-            except Exception:  # a failed frame must not kill the session
-                log.exception("render failed")
+                with self._cv:
+                    if self._stopped:
+                        return
+                    if self._has_pending:  # the newest request, even if it came while waiting
+                        request, interactive = self._pending, self._pending_interactive
+                        self._has_pending = False
+                        self._pending = None
+                        coarse = interactive
+                        self._needs_full = interactive
+                        last = request
+                    else:
+                        request, coarse = last, False
+                        self._needs_full = False
+                try:
+                    self._render(request, coarse)
+                except Exception:  # a failed frame must not kill the session
+                    log.exception("render failed")
             finally:
+                if gate is not None:
+                    gate.release()
                 with self._cv:
                     self._busy = False
                     self._cv.notify_all()
+
+
+BUSY_WAITING = 4  # workers waiting at the gate from which the server counts as busy
+
+
+def render_load() -> int:
+    """How many workers are waiting for the process-wide gate (0 when renders do not queue)."""
+    return DEFAULT_GATE.waiting

@@ -13,6 +13,7 @@ on every grid. The scale differs from 1 by O(h²).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,8 +83,16 @@ def strip_loads(params: TyreParams, eta: np.ndarray, width: np.ndarray) -> np.nd
 
 
 def make_grid(params: TyreParams, n_xi: int = 100, n_eta: int = 40) -> PatchGrid:
-    """Build the grid of ``params``' patch with ``n_xi`` cells per row and ``n_eta`` rows."""
+    """Build the grid of ``params``' patch with ``n_xi`` cells per row and ``n_eta`` rows.
+
+    Grids are immutable (read-only arrays) and the last few are cached: the explorer asks for the
+    same grid at every frame of a drag."""
     n_xi, n_eta = validate_grid(n_xi, n_eta)
+    return _make_grid(params, n_xi, n_eta)
+
+
+@functools.lru_cache(maxsize=16)
+def _make_grid(params: TyreParams, n_xi: int, n_eta: int) -> PatchGrid:
     if params.thin:
         n_eta = 1
         eta = np.zeros(1)

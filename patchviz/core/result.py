@@ -88,6 +88,12 @@ class SteadyResult:
     fields: Fields | None = None
     edges: tuple[Edge, ...] = field(default_factory=tuple)
     centre_adhesion_length: np.ndarray | None = None
+    theory: str = "classic"
+    phi_gamma: np.ndarray | None = None  # exact theory (Ch. 5): camber spin ϕγ, 1/m
+    phi_psi: np.ndarray | None = None  # exact theory: turn spin ϕψ, 1/m
+    domains: np.ndarray | None = None  # exact theory: node domain 1, 2, 3 (P1, P2, P3 of (5.31))
+    travel: np.ndarray | None = None  # exact theory: Σ, distance travelled since entry (5.17a), m
+    notes: tuple[str, ...] = ()  # what the solver had to decide (e.g. a closed form not applicable)
 
     @property
     def Ft(self) -> np.ndarray:
@@ -140,7 +146,13 @@ class SteadyResult:
             "method": self.method,
             "model": self.model,
             "equations": list(self.equations),
+            "theory": self.theory,
         }
+        if self.notes:
+            d["notes"] = list(self.notes)
+        if self.phi_gamma is not None and self.phi_psi is not None:
+            d["phi_gamma"] = conv(self.phi_gamma)
+            d["phi_psi"] = conv(self.phi_psi)
         if self.centre_adhesion_length is not None:
             d["adhesion_length"] = conv(self.adhesion_length())
         if self.edges:
@@ -188,19 +200,24 @@ def edges_from_excess(grid: PatchGrid, excess: np.ndarray, tol: float = 0.0) -> 
             t = np.where(e0 != e1, e0 / (e0 - e1), 0.5)
         t = np.clip(t, 0.0, 1.0)
         xi = grid.xi[rows, cols] + t * grid.h[rows]
-        x = grid.xL[rows] - xi
-        y = grid.eta[rows]
-        # rank of each crossing within its row
-        first = np.searchsorted(rows, rows, side="left")
-        rank = np.arange(rows.size) - first
-        for k in range(int(rank.max()) + 1):
-            sel = rank == k
-            r = rows[sel]
-            pts = np.column_stack([x[sel], y[sel]])
-            # break the polyline where rows are not contiguous
-            breaks = np.nonzero(np.diff(r) > 1)[0] + 1
-            for seg in np.split(pts, breaks):
-                out.append(Edge(kind, seg))
+        out += row_polylines(kind, rows, grid.xL[rows] - xi, grid.eta[rows])
+    return out
+
+
+def row_polylines(kind: str, rows: np.ndarray, x: np.ndarray, y: np.ndarray) -> list[Edge]:
+    """Join crossings found row by row (``rows`` ascending, several per row allowed) into
+    polylines: the k-th crossing of each row belongs to the k-th line, broken where the rows are
+    not contiguous."""
+    out: list[Edge] = []
+    if rows.size == 0:
+        return out
+    first = np.searchsorted(rows, rows, side="left")
+    rank = np.arange(rows.size) - first  # rank of each crossing within its row
+    for k in range(int(rank.max()) + 1):
+        sel = rank == k
+        pts = np.column_stack([x[sel], y[sel]])
+        for seg in np.split(pts, np.nonzero(np.diff(rows[sel]) > 1)[0] + 1):
+            out.append(Edge(kind, seg))
     return out
 
 

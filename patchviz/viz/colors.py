@@ -11,6 +11,7 @@ The magnitude of a stress is carried by lightness (light = small, dark = large).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -52,6 +53,16 @@ SCALE_BAR: RGB = (50, 50, 50)
 AXIS_X: RGB = OKABE_ITO["vermillion"]  # red-ish
 AXIS_Y: RGB = OKABE_ITO["bluish_green"]  # green-ish
 AXIS_Z: RGB = OKABE_ITO["blue"]
+# exact theory (Ch. 5): domains P1, P2, P3 of the rectangle (5.31), trajectories (5.15a), wheel
+DOMAINS: dict[int, RGB] = {
+    1: OKABE_ITO["yellow"],  # P1: entered through the front edge x = a (5.30a)
+    2: OKABE_ITO["reddish_purple"],  # P2: entered through the side y = b sgn ϕγ (5.30b)
+    3: OKABE_ITO["bluish_green"],  # P3: entered through the side y = −b sgn ϕγ (5.30c)
+}
+TRAJECTORY: RGB = (45, 45, 45)
+CAMBER_CENTRE: RGB = OKABE_ITO["black"]
+WHEEL: RGB = (80, 80, 80)
+WHEEL_AXIS: RGB = OKABE_ITO["blue"]
 
 SLIDING_EDGE_HEX = rgb_to_hex(SLIDING_EDGE)
 ADHESION_EDGE_HEX = rgb_to_hex(ADHESION_EDGE)
@@ -66,6 +77,10 @@ OUTLINE_HEX = rgb_to_hex(OUTLINE)
 AXIS_X_HEX = rgb_to_hex(AXIS_X)
 AXIS_Y_HEX = rgb_to_hex(AXIS_Y)
 AXIS_Z_HEX = rgb_to_hex(AXIS_Z)
+DOMAINS_HEX: dict[int, str] = {k: rgb_to_hex(v) for k, v in DOMAINS.items()}
+TRAJECTORY_HEX = rgb_to_hex(TRAJECTORY)
+CAMBER_CENTRE_HEX = rgb_to_hex(CAMBER_CENTRE)
+WHEEL_HEX = rgb_to_hex(WHEEL)
 
 #: Line colours of the plot series, in order (Okabe–Ito without black, which marks the
 #: operating point; yellow last because it is faint on white).
@@ -136,12 +151,25 @@ def cmap(name: str, t: object) -> np.ndarray:
     """
     if name not in _MAPS:
         raise ValueError(f"colour map name = {name!r} is not valid; valid values: {', '.join(MAP_NAMES)}")
-    cp = _MAPS[name]
     tt = np.nan_to_num(np.asarray(t, dtype=float), nan=0.0, posinf=1.0, neginf=0.0)
-    tt = np.clip(tt, 0.0, 1.0)
+    idx = np.rint(np.clip(tt, 0.0, 1.0) * (_LUT_SIZE - 1)).astype(np.intp)
+    return _lut(name)[idx]
+
+
+_LUT_SIZE = 4096  # table of each map: an index step of 1/4095 moves a channel by < 0.1 of a level
+
+
+@functools.cache
+def _lut(name: str) -> np.ndarray:
+    """The map sampled at 4096 equally spaced t (linear between its control points), uint8 RGB;
+    a table lookup is several times cheaper than interpolating every frame's nodes."""
+    cp = _MAPS[name]
     s = np.linspace(0.0, 1.0, len(cp))
+    tt = np.linspace(0.0, 1.0, _LUT_SIZE)
     out = np.stack([np.interp(tt, s, cp[:, c]) for c in range(3)], axis=-1)
-    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+    lut = np.clip(np.rint(out), 0, 255).astype(np.uint8)
+    lut.setflags(write=False)
+    return lut
 
 
 def lightness(rgb: object) -> np.ndarray:
@@ -192,8 +220,14 @@ def region_colors(
 
 def colorbar_image(map_names: Sequence[str], width: int = 256, height: int = 24) -> np.ndarray:
     """A colour-bar image, uint8 RGBA (height, width, 4): one horizontal stripe per map, stacked
-    top to bottom in the order given, sharing the ``height`` rows (t = 0 at the left)."""
-    names = [map_names] if isinstance(map_names, str) else list(map_names)
+    top to bottom in the order given, sharing the ``height`` rows (t = 0 at the left). The
+    array is read-only and shared between calls with the same arguments."""
+    names = (map_names,) if isinstance(map_names, str) else tuple(map_names)
+    return _colorbar_image(names, int(width), int(height))
+
+
+@functools.lru_cache(maxsize=32)
+def _colorbar_image(names: tuple[str, ...], width: int, height: int) -> np.ndarray:
     if not names:
         raise ValueError("map_names is empty; valid: one or more colour map names")
     if int(width) < 2 or int(height) < len(names):
@@ -206,6 +240,7 @@ def colorbar_image(map_names: Sequence[str], width: int = 256, height: int = 24)
     img[..., 3] = 255
     for name, rows in zip(names, np.array_split(np.arange(int(height)), len(names))):
         img[rows, :, :3] = cmap(name, t)[None, :, :]
+    img.setflags(write=False)
     return img
 
 

@@ -16,11 +16,16 @@ monotone branches, e.g. a friction-circle curve that folds back; each branch bec
 series, with the curve's colour and the label "<label> [branch k]". Consecutive branches share
 their turning point, so the drawn polyline is the original one. (Unordered samples of a
 function are therefore not re-sorted but split; pass curves in parameter order.)
+
+Overlays. :func:`make_overlay_plot_data` draws two families on the same axes, e.g. the exact
+theory (Ch. 5, solid) against the classic one (dashed, same colour per curve), as in the book's
+Figs. 5.3 and 5.4; the series labels end in " (exact)" / " (classic)".
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,6 +55,7 @@ class PlotData:
     x_range: tuple[float, float]
     y_range: tuple[float, float]
     marker_series_index: int | None = None
+    styles: tuple[str, ...] = ()  # per series in ys: "solid" (default when empty) or "dashed"
 
 
 def _branches(x: np.ndarray, y: np.ndarray, xtol: float, ytol: float) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -120,6 +126,44 @@ def make_plot_data(
     curves = tuple(family.curves)
     if not curves:
         raise ValueError(f"family {family.name!r} has no curves")
+    cols = [colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)] for k in range(len(curves))]
+    labels = [c.label or (c.y_label if len(curves) == 1 else f"curve {k + 1}") for k, c in enumerate(curves)]
+    return _aligned(family, curves, labels, cols, ["solid"] * len(curves), marker, max_points)
+
+
+def make_overlay_plot_data(
+    primary: CurveFamily,
+    secondary: CurveFamily,
+    marker: tuple[float, float] | None = None,
+    max_points: int = 800,
+    tags: tuple[str, str] = ("exact", "classic"),
+) -> PlotData:
+    """Aligned plot data of two families on the same axes: ``primary`` solid, ``secondary``
+    dashed, curve k of both in the same colour, labels "<curve label> (<tag>)". The primary's
+    curves come first (the first series is the primary's first curve), the marker last; title
+    and axis labels are the primary's. E.g. the exact against the classic theory (Figs. 5.3, 5.4).
+    """
+    pc, sc = tuple(primary.curves), tuple(secondary.curves)
+    if not pc or not sc:
+        raise ValueError(f"families {primary.name!r}, {secondary.name!r}: both need curves")
+    curves = pc + sc
+    cols = [colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)] for k in range(len(pc))]
+    cols += [colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)] for k in range(len(sc))]
+    labels = [f"{c.label or c.y_label} ({tags[0]})" for c in pc]
+    labels += [f"{c.label or c.y_label} ({tags[1]})" for c in sc]
+    styles = ["solid"] * len(pc) + ["dashed"] * len(sc)
+    return _aligned(primary, curves, labels, cols, styles, marker, max_points)
+
+
+def _aligned(
+    family: CurveFamily,
+    curves: tuple,
+    curve_labels: Sequence[str],
+    curve_colors: Sequence[str],
+    curve_styles: Sequence[str],
+    marker: tuple[float, float] | None,
+    max_points: int,
+) -> PlotData:
     if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) or max_points < 2:
         raise ValueError(f"max_points = {max_points!r} is out of range; valid range: integer >= 2")
     xs = [np.asarray(c.x, dtype=float).ravel() for c in curves]
@@ -137,13 +181,14 @@ def make_plot_data(
     series: list[tuple[np.ndarray, np.ndarray]] = []
     labels: list[str] = []
     cols: list[str] = []
-    for k, (c, x, y) in enumerate(zip(curves, xs, ys)):
+    styles: list[str] = []
+    for base, col, style, x, y in zip(curve_labels, curve_colors, curve_styles, xs, ys):
         br = _branches(x, y, xtol, ytol)
-        base = c.label or (c.y_label if len(curves) == 1 else f"curve {k + 1}")
         for j, b in enumerate(br):
             series.append(b)
             labels.append(base if len(br) == 1 else f"{base} [branch {j + 1}]")
-            cols.append(colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)])
+            cols.append(col)
+            styles.append(style)
 
     must = [b[0][[0, -1]] for b in series]
     if marker is not None:
@@ -170,6 +215,7 @@ def make_plot_data(
         out_ys.append(m)
         labels.append("operating point")
         cols.append(colors.MARKER_HEX)
+        styles.append("solid")
         marker_idx = len(out_ys) - 1
 
     yall = np.concatenate(out_ys) if out_ys else np.zeros(0)
@@ -184,6 +230,7 @@ def make_plot_data(
         x_range=_padded_range(grid),
         y_range=_padded_range(yall),
         marker_series_index=marker_idx,
+        styles=tuple(styles),
     )
 
 
@@ -202,6 +249,8 @@ def uplot_kwargs(pd: PlotData) -> dict:
                     "points": {"show": True, "size": 9, "fill": col, "stroke": col},
                 }
             )
+        elif i < len(pd.styles) and pd.styles[i] == "dashed":
+            series.append({"label": lab, "stroke": col, "width": 1.5, "dash": [6, 4]})
         else:
             series.append({"label": lab, "stroke": col, "width": 2})
     return {

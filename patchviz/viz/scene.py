@@ -54,6 +54,19 @@ VECTOR_THICKNESS = 4.0
 OUTLINE_THICKNESS = 2.0
 AXES_THICKNESS = 3.0
 SCALE_THICKNESS = 2.0
+TRAJECTORY_THICKNESS = 1.0
+CAMBER_THICKNESS = 2.0
+WHEEL_THICKNESS = 2.0
+
+# exact theory (Ch. 5) and the wheel
+DOMAIN_OPACITY = {1: 0.22, 2: 0.55, 3: 0.55}  # light over the large P1: its stress colours stay readable
+CAMBER_CENTRE_NEAR_FRAC = 4.0  # Cγ within 4 max(a, b) of O: a marker, else an arrow towards it
+WHEEL_RADIUS_FRAC = 1.2  # drawn wheel radius min(Rr, 1.2 a)
+DOMAIN_DESCRIPTIONS = {
+    1: "entered at the front edge x = a (5.30a)",
+    2: "entered at the side y = b sgn ϕγ (5.30b)",
+    3: "entered at the side y = −b sgn ϕγ (5.30c)",
+}
 
 
 # ---------------------------------------------------------------------- options
@@ -78,6 +91,10 @@ class DisplayOptions:
     bristle_stride : draw every n-th node along ξ and along η (integer >= 1).
     show_edges : leading, trailing, sliding and adhesion edges.
     show_vectors : the force arrow F_t and the Mz arc at O, with labels.
+    show_trajectories : exact theory (Ch. 5): the bristle trajectories (5.15a) and the
+        cambering centre Cγ (5.10).
+    show_domains : exact theory: the domains P1, P2, P3 of the steady solution (5.31) shaded.
+    show_wheel : a schematic wheel outline above the patch, tilted by γ and turned by α.
     height_scale : scene metres of height per Pa; None = auto (:func:`auto_height_scale`).
     surface_opacity : opacity of the stress surface, in (0, 1].
     """
@@ -90,6 +107,9 @@ class DisplayOptions:
     bristle_stride: int = 2
     show_edges: bool = True
     show_vectors: bool = True
+    show_trajectories: bool = True
+    show_domains: bool = True
+    show_wheel: bool = True
     height_scale: float | None = None
     surface_opacity: float = 0.9
 
@@ -98,7 +118,8 @@ class DisplayOptions:
             raise ValueError(
                 f"quantity = {self.quantity!r} is not valid; valid values: {', '.join(QUANTITIES)}"
             )
-        for name in ("show_bound", "show_pressure", "show_bristles", "show_edges", "show_vectors"):
+        for name in ("show_bound", "show_pressure", "show_bristles", "show_edges", "show_vectors",
+                     "show_trajectories", "show_domains", "show_wheel"):  # fmt: skip
             v = getattr(self, name)
             if not isinstance(v, (bool, np.bool_)):
                 raise ValueError(f"{name} = {v!r} is not a boolean; valid values: True, False")
@@ -263,13 +284,16 @@ def reference_stress(params: TyreParams) -> float:
     return params.mu * params.qz_star if math.isfinite(params.mu) else params.qz_star
 
 
-def auto_height_scale(params: TyreParams, opts: DisplayOptions) -> float:
+def auto_height_scale(params: TyreParams, opts: DisplayOptions, q_max: float | None = None) -> float:
     """Height scale (m per Pa) mapping the reference stress to 0.6 a.
 
     The reference is μqz*·1.5 when the bound is shown (μ finite), μqz* otherwise; for μ = ∞ it
-    is qz*. With the pressure surface shown it is at least qz*.
+    is qz*, or the largest stress ``q_max`` of the solution when that is larger (there is no
+    friction bound to keep the surface low). With the pressure surface shown it is at least qz*.
     """
     ref = reference_stress(params)
+    if not math.isfinite(params.mu) and q_max is not None and math.isfinite(q_max):
+        ref = max(ref, q_max)
     if opts.show_bound and math.isfinite(params.mu):
         ref *= 1.5
     if opts.show_pressure:
@@ -283,7 +307,8 @@ def auto_magnification(result: SteadyResult) -> float:
     umax = float(np.max(np.hypot(f.ux, f.uy)))
     if not math.isfinite(umax):
         raise ValueError("bristle deflections are not finite")
-    return BRISTLE_TARGET_FRAC * result.params.a / umax if umax > 0.0 else 1.0
+    m = BRISTLE_TARGET_FRAC * result.params.a / umax if umax > 0.0 else 1.0
+    return m if math.isfinite(m) else 1.0  # a subnormal umax (e.g. ϕ = 1e-308) would overflow
 
 
 def force_reference(params: TyreParams) -> float:
@@ -421,13 +446,288 @@ def _colorbar(quantity: str, signed: bool, vmin: float, vmax: float) -> ColorBar
     )
 
 
+# ---------------------------------------------------------------------- exact theory and the wheel
+def _exact_spins(result: SteadyResult) -> tuple[float, float] | None:
+    """(ϕγ, ϕψ) of an exact-theory result (1/m), None for the classic theory."""
+    if result.theory != "exact" or result.phi_gamma is None:
+        return None
+    pg = float(np.asarray(result.phi_gamma, dtype=float).reshape(-1)[0])
+    pp = float(np.asarray(result.phi_psi, dtype=float).reshape(-1)[0]) if result.phi_psi is not None else 0.0
+    return pg, pp
+
+
+def _draped(
+    pad: _Padded, heights: np.ndarray | None, x: np.ndarray, y: np.ndarray, lift: float
+) -> np.ndarray:
+    """Scene points of book (x, y) lifted ``lift`` above the stress surface (or the road)."""
+    pts = book_to_scene(x, y, 0.0)
+    z = _height_at(pad, heights, x, y) if heights is not None else np.zeros(len(x))
+    pts[:, 2] = np.maximum(z, 0.0) + lift
+    return pts
+
+
+def trajectory_lines(
+    result: SteadyResult, pad: _Padded | None = None, heights: np.ndarray | None = None, n: int = 11
+) -> LinesItem | None:
+    """The bristle trajectories of an exact-theory result as thin polylines, None otherwise.
+
+    The roots of the bristles move with v̄t = −(1, 0)ᵀ + Aϕγ x (2.12), on circles about the
+    cambering centre Cγ = (0, 1/ϕγ) (5.10), (5.15a) (straight lines for ϕγ = 0); ``n`` of them,
+    from :func:`patchviz.core.exact.trajectories`, each from its entry point to its exit point.
+    They lie on the road plane, lifted like the edges above the stress surface when ``pad`` and
+    ``heights`` are given (so that the surface does not hide them)."""
+    spins = _exact_spins(result)
+    if spins is None:
+        return None
+    from ..core import exact
+
+    lift = LIFT_FRAC * result.params.a
+    segs = []
+    for tr in exact.trajectories(result.params, spins[0], n=n, n_points=60):
+        tr = np.asarray(tr, dtype=float)
+        if tr.shape[0] < 2 or not np.all(np.isfinite(tr)):
+            continue
+        if pad is None:
+            pts = book_to_scene(tr[:, 0], tr[:, 1], -lift)
+        else:
+            pts = _draped(pad, heights, tr[:, 0], tr[:, 1], 2.0 * lift)
+        segs.append(_polyline_segments(pts))
+    if not segs:
+        return None
+    return LinesItem(np.concatenate(segs), np.array(colors.TRAJECTORY, np.uint8), TRAJECTORY_THICKNESS)
+
+
+def camber_centre_items(result: SteadyResult) -> tuple[dict[str, LinesItem], dict[str, LabelItem]]:
+    """The cambering centre Cγ = (0, 1/ϕγ) (5.10) of an exact-theory result.
+
+    Within CAMBER_CENTRE_NEAR_FRAC · max(a, b) of O (inside the default view) it is a marker
+    (a cross in a small circle on the road) joined to the patch side by a thin line, labelled
+    "Cγ (cambering centre)"; farther away an arrow at the patch side points towards it,
+    labelled "Cγ at y = … m". Nothing for ϕγ = 0 or the classic theory."""
+    spins = _exact_spins(result)
+    if spins is None:
+        return {}, {}
+    from ..core import exact
+
+    c = exact.cambering_centre(spins[0])
+    if c is None:
+        return {}, {}
+    p = result.params
+    a, b = p.a, p.b
+    yc = float(c[1])
+    sg = 1.0 if yc > 0 else -1.0
+    z = LIFT_FRAC * a
+    lines: dict[str, LinesItem] = {}
+    labels: dict[str, LabelItem] = {}
+    col = np.array(colors.CAMBER_CENTRE, np.uint8)
+    if abs(yc) <= CAMBER_CENTRE_NEAR_FRAC * max(a, b):
+        r = 0.08 * a
+        t = np.linspace(0.0, 2.0 * math.pi, 33)
+        circ = book_to_scene(r * np.cos(t), yc + r * np.sin(t), -z)
+        cross = np.stack(
+            [
+                np.stack([book_to_scene(-r, yc, -z), book_to_scene(r, yc, -z)]),
+                np.stack([book_to_scene(0.0, yc - r, -z), book_to_scene(0.0, yc + r, -z)]),
+            ]
+        )
+        ray = _polyline_segments(book_to_scene(np.zeros(12), np.linspace(sg * b, yc, 12), -z))[::2]  # dashed
+        lines["/patch/camber_centre"] = LinesItem(
+            np.concatenate([_polyline_segments(circ), cross, ray]), col, CAMBER_THICKNESS
+        )
+        labels["/patch/labels/camber_centre"] = LabelItem(
+            f"Cγ (cambering centre, y = {yc:.3g} m)", book_to_scene(0.0, yc + sg * 0.15 * a, -z - 0.1 * a)
+        )
+    else:
+        y0 = sg * (b + 0.15 * a)
+        y1 = sg * (b + 0.75 * a)
+        tail, tip = book_to_scene(0.0, y0, -z), book_to_scene(0.0, y1, -z)
+        lines["/patch/camber_centre"] = LinesItem(_arrow(tail, tip, 0.15 * a), col, CAMBER_THICKNESS)
+        labels["/patch/labels/camber_centre"] = LabelItem(
+            f"Cγ at y = {yc:.3g} m", book_to_scene(0.0, y1 + sg * 0.15 * a, -z - 0.05 * a)
+        )
+    return lines, labels
+
+
+def _cell_domains(dom_nodes: np.ndarray) -> np.ndarray:
+    """Domain of each grid cell: the most frequent of its four corner nodes (ties: the higher
+    code, so that the narrow domains P2, P3 keep their boundary cells)."""
+    d = np.asarray(dom_nodes, dtype=int)
+    corners = np.stack([d[:-1, :-1], d[:-1, 1:], d[1:, :-1], d[1:, 1:]])
+    counts = np.stack([(corners == k).sum(axis=0) for k in (1, 2, 3)])  # (3, R, C)
+    best = 3 - np.argmax(counts[::-1], axis=0)  # ties → the higher code
+    return best
+
+
+def domain_items(
+    result: SteadyResult, pad: _Padded, heights: np.ndarray
+) -> tuple[dict[str, MeshItem], dict[str, LabelItem], list[tuple[str, str]]]:
+    """The domains P1, P2, P3 of an exact-theory steady state (rectangle (5.31a)-(5.31c); the
+    ellipse is one domain, (5.39)-(5.43)) as translucent meshes, one per domain present, made of
+    the grid cells whose corners mostly lie in it ("/patch/domains/P1" …), lifted just above the
+    stress surface like the edges; labels "P1", "P2", "P3" at the cells' area-weighted centroids
+    and legend entries. Empty for the classic theory (``result.domains`` is None)."""
+    if result.theory != "exact" or result.domains is None:
+        return {}, {}, []
+    dom = np.asarray(result.domains)
+    if dom.shape != np.shape(result.fields.x):
+        return {}, {}, []
+    p = result.params
+    a = p.a
+    dom_p = dom[pad.src]
+    cells = _cell_domains(dom_p)  # (R + 1, N − 1)
+    verts = book_to_scene(pad.x, pad.y, 0.0).reshape(-1, 3)
+    verts[:, 2] = heights.ravel() + 1.5 * LIFT_FRAC * a
+    faces_all = _grid_faces(*pad.x.shape)
+    ncell = cells.size
+    # cell centres and areas (book), for the centroids
+    xc = 0.25 * (pad.x[:-1, :-1] + pad.x[:-1, 1:] + pad.x[1:, :-1] + pad.x[1:, 1:])
+    yc = 0.25 * (pad.y[:-1, :-1] + pad.y[:-1, 1:] + pad.y[1:, :-1] + pad.y[1:, 1:])
+    area = np.abs(np.diff(pad.x, axis=1)[:-1] * np.diff(pad.y, axis=0)[:, :-1])
+    meshes: dict[str, MeshItem] = {}
+    labels: dict[str, LabelItem] = {}
+    legend: list[tuple[str, str]] = []
+    flat = cells.ravel()
+    for k in (1, 2, 3):
+        sel = np.nonzero(flat == k)[0]
+        if sel.size == 0:
+            continue
+        f = np.concatenate([faces_all[sel], faces_all[sel + ncell]])
+        used, inv = np.unique(f, return_inverse=True)
+        name = exact_domain_name(k)
+        meshes[f"/patch/domains/{name}"] = MeshItem(
+            verts[used], inv.reshape(-1, 3), color=colors.DOMAINS[k], opacity=DOMAIN_OPACITY[k]
+        )
+        m = cells == k
+        w = area[m]
+        if w.sum() > 0:
+            cx, cy = float((xc[m] * w).sum() / w.sum()), float((yc[m] * w).sum() / w.sum())
+        else:
+            cx, cy = float(xc[m].mean()), float(yc[m].mean())
+        z = float(_height_at(pad, heights, np.array([cx]), np.array([cy]))[0])
+        pos = book_to_scene(cx, cy, 0.0)
+        pos[2] = max(z, 0.0) + 0.06 * a
+        labels[f"/patch/labels/domains/{name}"] = LabelItem(name, pos)
+        legend.append((f"domain {name}: {DOMAIN_DESCRIPTIONS[k]}", colors.DOMAINS_HEX[k]))
+    return meshes, labels, legend
+
+
+def exact_domain_name(code: int) -> str:
+    """The name ("P1", "P2" or "P3") of domain code 1, 2 or 3 of (5.31)."""
+    return f"P{int(code)}"
+
+
+@dataclass(frozen=True)
+class WheelPose:
+    """Camber γ and slip angle α (rad) of the drawn wheel; ``gamma`` None when the camber spin
+    cannot come from a wheel of radius Rr (|ϕγ Rr/(1 − εγ)| >= 1, (1.12b))."""
+
+    gamma: float | None
+    alpha: float
+
+
+def wheel_pose(params: TyreParams, sigma_x: float, sigma_y: float, phi_gamma: float) -> WheelPose:
+    """γ = arcsin(ϕγ Rr/(1 − εγ)) (1.12b) and α = arctan κy with κy = σy/(1 − σx) (1.9), (1.12a)
+    (α = atan2(σy, 1 − σx), finite for every σx)."""
+    from ..core import slips
+
+    alpha = math.atan2(float(sigma_y), 1.0 - float(sigma_x))
+    try:
+        gamma: float | None = float(slips.camber_from_spin(float(phi_gamma), params.Rr, params.eps_gamma))
+    except ValueError:
+        gamma = None
+    return WheelPose(gamma, alpha)
+
+
+def wheel_frame(gamma: float, alpha: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit vectors of the wheel in book axes (x fwd, y right, z down): heading h (in the road
+    plane, turned by α from x towards y), the wheel-plane "up" u (tilted by γ from −z towards
+    the right of the heading) and the wheel plane's normal n = h × u, which for γ > 0 points
+    down to the road on the side the wheel leans to: from the wheel centre Rr·u the axis meets
+    the road at Rr/sin γ on that side, where the cambering centre Cγ lies for εγ = 0 ((1.7),
+    (5.10))."""
+    ca, sa, cg, sg = math.cos(alpha), math.sin(alpha), math.cos(gamma), math.sin(gamma)
+    h = np.array([ca, sa, 0.0])
+    r = np.array([-sa, ca, 0.0])  # right of the heading
+    down = np.array([0.0, 0.0, 1.0])
+    u = sg * r - cg * down
+    n = cg * r + sg * down
+    return h, u, n
+
+
+def wheel_items(
+    result: SteadyResult, gamma: float | None = None
+) -> tuple[dict[str, LinesItem], dict[str, LabelItem], dict[str, Any]]:
+    """A schematic wheel above the patch: "/patch/wheel/rim" (a circle in the wheel plane through
+    O, i.e. touching the road at the patch centre) and "/patch/wheel/axis" (the hub axis through
+    the wheel centre, along the wheel plane's normal), and the label "/patch/labels/wheel".
+
+    Orientation: tilted by the camber γ (the top leans towards +y for γ > 0, where Cγ is) and
+    turned by the slip angle α about the vertical (the heading (cos α, sin α) in book axes, the
+    patch's x being the direction of motion). γ is ``gamma`` (rad) if given, else from the
+    result's camber spin ϕγ by (1.12b) (exact theory; 0 for the classic one, whose result keeps
+    only the total spin — pass ``gamma`` from the scenario); α from σ (1.9), (1.12a).
+
+    Scale: the wheel is drawn with radius min(Rr, 1.2 a), not Rr (a real wheel is some 0.6 m
+    tall against a 0.15 m patch; at true size the patch would be a speck in any view that shows
+    the wheel). The angles are true; ``info["wheel_scale"]`` is the drawn radius over Rr. No
+    wheel when ϕγ is beyond a wheel of radius Rr (|ϕγ Rr/(1 − εγ)| >= 1)."""
+    p = result.params
+    sx = float(np.asarray(result.sigma_x, dtype=float).reshape(-1)[0])
+    sy = float(np.asarray(result.sigma_y, dtype=float).reshape(-1)[0])
+    if gamma is None:
+        spins = _exact_spins(result)
+        pose = wheel_pose(p, sx, sy, spins[0] if spins is not None else 0.0)
+    else:
+        pose = WheelPose(float(gamma), math.atan2(sy, 1.0 - sx))
+    info: dict[str, Any] = {"wheel_alpha": float(pose.alpha)}
+    if pose.gamma is None or not math.isfinite(pose.gamma) or abs(pose.gamma) >= 0.5 * math.pi:
+        info["wheel"] = "not drawn: |ϕγ Rr/(1 − εγ)| >= 1 (no camber angle gives this camber spin)"
+        return {}, {}, info
+    R = min(p.Rr, WHEEL_RADIUS_FRAC * p.a)
+    h, u, n = wheel_frame(pose.gamma, pose.alpha)
+    centre = R * u  # the rim touches the road at O
+    t = np.linspace(0.0, 2.0 * math.pi, 97)
+    rim_book = centre[None, :] + R * (np.cos(t)[:, None] * h[None, :] + np.sin(t)[:, None] * u[None, :])
+    rim = book_to_scene(rim_book[:, 0], rim_book[:, 1], rim_book[:, 2])
+    ends = np.stack([centre - 0.45 * R * n, centre + 0.45 * R * n])
+    axis = book_to_scene(ends[:, 0], ends[:, 1], ends[:, 2])[None]
+    lines = {
+        "/patch/wheel/rim": LinesItem(
+            _polyline_segments(rim), np.array(colors.WHEEL, np.uint8), WHEEL_THICKNESS
+        ),
+        "/patch/wheel/axis": LinesItem(axis, np.array(colors.WHEEL_AXIS, np.uint8), WHEEL_THICKNESS),
+    }
+    top = centre + R * u
+    labels = {
+        "/patch/labels/wheel": LabelItem(
+            f"wheel (×{R / p.Rr:.2g}): γ = {math.degrees(pose.gamma):.3g}°, "
+            f"α = {math.degrees(pose.alpha):.3g}°",
+            book_to_scene(*(top + 0.1 * p.a * u)),
+        )
+    }
+    info.update(
+        wheel_gamma=float(pose.gamma),
+        wheel_scale=float(R / p.Rr),
+        wheel_normal=book_to_scene(*n).tolist(),
+        wheel_centre=book_to_scene(*centre).tolist(),
+    )
+    return lines, labels, info
+
+
 # ---------------------------------------------------------------------- the patch scene
-def build_patch_scene(result: SteadyResult, opts: DisplayOptions | None = None) -> SceneData:
+def build_patch_scene(
+    result: SteadyResult, opts: DisplayOptions | None = None, camber: float | None = None
+) -> SceneData:
     """The operating-point scene of one :class:`SteadyResult` (single point, with fields).
 
     Nodes: "/patch/surface", "/patch/bound", "/patch/pressure", "/patch/bristles",
-    "/patch/edges/{sliding,adhesion,leading,trailing}", "/patch/force", "/patch/moment",
-    "/patch/labels/force", "/patch/labels/moment"; absent when empty or switched off.
+    "/patch/edges/{sliding,adhesion,leading,trailing,travelling}", "/patch/force",
+    "/patch/moment", "/patch/labels/force", "/patch/labels/moment"; for the exact theory (Ch. 5)
+    also "/patch/trajectories" (:func:`trajectory_lines`), "/patch/camber_centre" and its label
+    (:func:`camber_centre_items`), "/patch/domains/P1" … with labels "/patch/labels/domains/P1"
+    … (:func:`domain_items`); for both theories "/patch/wheel/rim", "/patch/wheel/axis" and
+    "/patch/labels/wheel" (:func:`wheel_items`; ``camber`` = γ in rad, default from the
+    result's ϕγ). Absent when empty or switched off.
 
     The surfaces live on the node grid padded with a row at η = −b and one at η = +b (rectangle
     and thin tyre: copies of the nearest row, so the thin tyre's single row is extruded across
@@ -458,6 +758,8 @@ def build_patch_scene(result: SteadyResult, opts: DisplayOptions | None = None) 
     mag = opts.bristle_magnification if opts.bristle_magnification is not None else auto_magnification(result)
     q = {"qt": f.qt, "qx": f.qx, "qy": f.qy}[opts.quantity]
     q = np.asarray(q, dtype=float)
+    if opts.height_scale is None:
+        hs = auto_height_scale(p, opts, float(np.max(np.abs(q))) if q.size else None)
     adh = np.asarray(f.adhesion, dtype=bool)
     signed = opts.signed
 
@@ -541,6 +843,23 @@ def build_patch_scene(result: SteadyResult, opts: DisplayOptions | None = None) 
                 )
                 legend.append((edge_cols[kind][2], edge_cols[kind][1]))
 
+    # exact theory (Ch. 5): trajectories, cambering centre, domains
+    if opts.show_trajectories:
+        tl = trajectory_lines(result, pad, heights)
+        if tl is not None:
+            lines["/patch/trajectories"] = tl
+            legend.append(("bristle trajectories (5.15a)", colors.TRAJECTORY_HEX))
+        cl, clab = camber_centre_items(result)
+        lines.update(cl)
+        labels.update(clab)
+        if cl:
+            legend.append(("cambering centre Cγ (5.10)", colors.CAMBER_CENTRE_HEX))
+    if opts.show_domains:
+        dm, dlab, dleg = domain_items(result, pad, heights)
+        meshes.update(dm)
+        labels.update(dlab)
+        legend.extend(dleg)
+
     # force and moment at O
     Fx, Fy, Mz = float(result.Fx), float(result.Fy), float(result.Mz)
     Fref = force_reference(p)
@@ -586,7 +905,17 @@ def build_patch_scene(result: SteadyResult, opts: DisplayOptions | None = None) 
             )
             legend.append(("moment Mz", colors.MOMENT_HEX))
 
+    wheel_info: dict[str, Any] = {}
+    if opts.show_wheel:
+        wl, wlab, wheel_info = wheel_items(result, camber)
+        lines.update(wl)
+        labels.update(wlab)
+        if wl:
+            legend.append(("wheel (schematic)", colors.WHEEL_HEX))
+
     info = {
+        **wheel_info,
+        "theory": result.theory,
         "quantity": opts.quantity,
         "height_scale": float(hs),
         "magnification": float(mag),

@@ -1,0 +1,103 @@
+"""Benchmark of the exact theory for large camber and turn spin (book Ch. 5).
+
+Prints, for several grids: the time of one steady solve by integration along the trajectories
+(fields stored) and of the closed form (5.16)-(5.43), the node-field error of the numerical route
+against the closed form with its fitted order, the cost of a batched Gough curve relative to the
+classic march on the same grid (ratios in one run: timings on shared machines are noisy), and the
+time of a transient run (5.22)-(5.26) with limited friction.
+
+Run:  python benchmarks/bench_exact.py [--repeat 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from patchviz.core import exact, table_6_1
+from patchviz.core.grid import make_grid
+from patchviz.core.steady import solve_numerical
+
+PG, PP = 3.0, 0.333  # Figs. 5.3/5.4
+
+
+def best_time(fn, repeat: int) -> float:
+    fn()  # warm-up (JIT, caches)
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=20)
+    args = ap.parse_args()
+    cpu = "cpu"
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next(ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    print(f"machine: {platform.machine()}, {cpu}, {os.cpu_count()} cores, python {platform.python_version()}")
+    print("\n== steady state, phi_gamma = 3, phi_psi = 0.333 1/m, sigma = (0.05, 0.08) ==")
+    print(f"{'shape':>12} {'grid':>8} {'numerical':>10} {'closed':>9} {'field err':>10} {'order':>6}")
+    for shape in ("rectangular", "elliptical"):
+        p = replace(table_6_1(shape), mu=math.inf)
+        hs, errs = [], []
+        for n, m in ((25, 10), (50, 20), (100, 40), (200, 80)):
+            g = make_grid(p, n, m)
+            tn = best_time(
+                lambda p=p, g=g: exact.solve_exact_numerical(p, 0.05, 0.08, PG, PP, grid=g), args.repeat
+            )
+            tc = best_time(
+                lambda p=p, g=g: exact.solve_exact_closed_form(p, 0.05, 0.08, PG, PP, grid=g), args.repeat
+            )
+            rn = exact.solve_exact_numerical(p, 0.05, 0.08, PG, PP, grid=g)
+            rc = exact.solve_exact_closed_form(p, 0.05, 0.08, PG, PP, grid=g)
+            same = rn.domains == rc.domains
+            e = np.hypot(rn.fields.ux - rc.fields.ux, rn.fields.uy - rc.fields.uy)[same]
+            err = float(np.quantile(e, 0.99) / np.abs(np.hypot(rc.fields.ux, rc.fields.uy)).max())
+            hs.append(exact.grid_step(g))
+            errs.append(err)
+            order = np.polyfit(np.log(hs), np.log(errs), 1)[0] if len(hs) > 1 else float("nan")
+            print(
+                f"{shape:>12} {n:>4}x{m:<3} {tn * 1e3:>8.2f}ms {tc * 1e3:>7.2f}ms {err:>10.2e} {order:>6.2f}"
+            )
+    print("\n== Gough curve: 60 points, limited friction (mu = 1), exact / classic march on the same grid ==")
+    print(f"{'shape':>12} {'grid':>8} {'exact':>10} {'classic':>10} {'ratio':>7} {'ns/bristle':>11}")
+    sx = np.linspace(-0.5, 0.5, 60)
+    for shape in ("rectangular", "elliptical"):
+        p = table_6_1(shape)
+        for n, m in ((30, 12), (50, 16), (100, 40)):
+            g = make_grid(p, n, m)
+            r = max(2, args.repeat // 4)
+            te = best_time(
+                lambda p=p, g=g: exact.solve_exact_numerical(p, sx, 0.05, PG, PP, grid=g, fields=False), r
+            )
+            tc = best_time(lambda p=p, g=g: solve_numerical(p, sx, 0.05, PG + PP, grid=g, fields=False), r)
+            ns = te / (sx.size * g.x.size) * 1e9
+            print(
+                f"{shape:>12} {n:>4}x{m:<3} {te * 1e3:>8.1f}ms {tc * 1e3:>8.2f}ms {te / tc:>7.0f} {ns:>11.0f}"
+            )
+    print("\n== transient (limited friction), step input, 0.3 m, 61 outputs ==")
+    for n, m in ((40, 16), (60, 24), (100, 40)):
+        p = table_6_1("rectangular")
+        g = make_grid(p, n, m)
+        t = best_time(
+            lambda p=p, g=g: exact.solve_exact_transient(p, [0.0], 0.05, 0.1, PG, PP, 0.3, n_out=61, grid=g),
+            3,
+        )
+        print(f"  grid {n}x{m}: {t * 1e3:.0f} ms")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,218 @@
+"""The Export tab of one explorer client: what to include, the size of the 3-D view, an Export
+button and a progress bar.
+
+An export runs on its own thread (one at a time per client), so neither the client's render
+worker nor any other client waits for it. It takes a snapshot of the tab's state when the
+button is pressed (the scenario, with its [transient] section in the transient mode, the display
+options, the camera), renders the 3-D view in the browser (``client.get_render``, the client's
+own camera; mplot3d when the browser cannot render), draws the visible plots with matplotlib,
+writes the files of :mod:`patchviz.export` into one zip, sends it to the browser
+(``send_file_download``) and writes it to the user's export folder
+(:func:`patchviz.export.export_dir`).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import TYPE_CHECKING, Any
+
+import viser
+
+from .. import api
+from ..export import bundle, playback
+from ..export.common import export_stem, png_bytes, write_to_export_dir
+from ..export.plots import relabel_transient, steady_plot_data
+from ..viz.plots import PlotData
+
+if TYPE_CHECKING:
+    from .session import ClientSession
+
+log = logging.getLogger(__name__)
+
+CHOICES = (
+    ("view", "3D view (PNG, your camera)", True, ("view_png",)),
+    ("plots", "Plots (PNG + SVG)", True, ("plots_png", "plots_svg")),
+    ("glb", "Scene (GLB)", True, ("glb",)),
+    ("scenario", "Scenario file (TOML + JSON)", True, ("scenario_toml", "scenario_json")),
+    ("csv", "Data (CSV: fields and curves)", True, ("csv", "result_json")),
+    ("html", "Offline HTML page (transient: playback)", False, ("html",)),
+    ("gif", "Transient as GIF", False, ("gif",)),
+    ("mp4", "Transient as MP4 (needs ffmpeg)", False, ("mp4",)),
+)
+RENDER_TIMEOUT = 30.0  # s for the browser's render
+PROGRESS_INTERVAL = 0.1  # s between progress-bar updates
+
+
+class ExportPanel:
+    """GUI and worker thread of the export of one client."""
+
+    def __init__(self, session: ClientSession, tab: Any):
+        self.session = session
+        gui = session.client.gui
+        self.h: dict[str, Any] = {}
+        self._thread: threading.Thread | None = None
+        self._closed = False
+        self._last_progress = 0.0
+        self.last_zip: bytes | None = None
+        self.last_path: Any = None
+        self.last_error: str | None = None
+        mp4 = playback.ffmpeg_available()
+        with tab:
+            gui.add_markdown(
+                "One zip with what you tick, downloaded by the browser and also written to your "
+                "export folder (`exports` in `$PATCHVIZ_HOME`, or `~/.local/share/patchviz`)."
+            )
+            for key, label, default, _ in CHOICES:
+                self.h[key] = gui.add_checkbox(
+                    label if key != "mp4" or mp4 else "Transient as MP4 (ffmpeg not installed)",
+                    default and (key != "mp4" or mp4),
+                    disabled=key == "mp4" and not mp4,
+                )
+            self.h["width"] = gui.add_number(
+                "3D view width (px)", 1280, min=bundle.MIN_SIZE, max=bundle.MAX_SIZE, step=1
+            )
+            self.h["height"] = gui.add_number(
+                "3D view height (px)", 800, min=bundle.MIN_SIZE, max=bundle.MAX_SIZE, step=1
+            )
+            self.h["export"] = gui.add_button("Export", icon=viser.Icon.DOWNLOAD)
+            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.status = gui.add_markdown("")
+        self.h["export"].on_click(lambda _e: self.start())
+
+    # ------------------------------------------------------------------ state
+    @property
+    def busy(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def items(self) -> tuple[str, ...]:
+        out: list[str] = []
+        for key, _, _, items in CHOICES:
+            if self.h[key].value:
+                out += [i for i in items if i not in out]
+        return tuple(out)
+
+    def close(self) -> None:
+        """Forget the client: a running export finishes without touching its GUI."""
+        self._closed = True
+
+    def start(self) -> bool:
+        """Start an export in the background (False when one is already running)."""
+        s = self.session
+        if self.busy:
+            s.client.add_notification("Export running", "wait for the current export to finish",
+                                      color="yellow", auto_close_seconds=4.0)  # fmt: skip
+            return False
+        items = self.items()
+        if not items:
+            s.client.add_notification("Nothing to export", "tick at least one item", color="yellow",
+                                      auto_close_seconds=4.0)  # fmt: skip
+            return False
+        with s._lock:
+            snap = {
+                "scenario": s.scenario,
+                "display": s.display,
+                "transient": s.transient.request(s.scenario) if s.transient.on else None,
+                "camera": (tuple(s.client.camera.position), tuple(s.client.camera.look_at)),
+                "size": (int(self.h["width"].value), int(self.h["height"].value)),
+                "items": items,
+            }
+        self.h["export"].disabled = True
+        self.progress.value = 0.0
+        self.progress.visible = True
+        self.status.content = "exporting…"
+        self._thread = threading.Thread(
+            target=self._run, args=(snap,), daemon=True, name=f"patchviz-export-{s.client.client_id}"
+        )
+        self._thread.start()
+        return True
+
+    def wait(self, timeout: float = 120.0) -> bool:
+        t = self._thread
+        if t is not None:
+            t.join(timeout)
+        return not self.busy
+
+    # ------------------------------------------------------------------ the export thread
+    def _report(self, fraction: float, message: str) -> None:
+        if self._closed:
+            return
+        now = time.monotonic()
+        if now - self._last_progress < PROGRESS_INTERVAL and fraction < 1.0:
+            return
+        self._last_progress = now
+        self.progress.value = round(100.0 * min(max(fraction, 0.0), 1.0), 1)
+        self.status.content = message
+
+    def state(self, snap: dict[str, Any]) -> bundle.ExportState:
+        """The export state of a snapshot of the tab (solved on the full grid)."""
+        s = self.session
+        scn = snap["scenario"]
+        tr = snap["transient"]
+        steady = api.solve(scn)
+        plots: dict[str, PlotData] = {}
+        notes: list[str] = []
+        if tr is not None and tr.on:
+            tscn = tr.scenario
+            run, _ = s.transient.ensure_run(tscn)
+            a2 = 2.0 * tscn.tyre.a
+            result = playback.snapshot(run, tr.s_bar * a2) if run.full is not None else api.solve(tscn)
+            for key, (pd, _labels) in s.transient.plot_updates(run, tr.s_bar).items():
+                plots[f"transient_{key}"] = relabel_transient(pd, list(run.models))
+            plots.update(self._steady_plots(scn, steady, notes))
+            return bundle.ExportState(
+                tscn, snap["display"], result, plots, run, tr.s_bar, snap["camera"], notes
+            )
+        plots.update(self._steady_plots(scn, steady, notes))
+        return bundle.ExportState(scn, snap["display"], steady, plots, camera=snap["camera"], notes=notes)
+
+    def _steady_plots(self, scn: Any, result: Any, notes: list[str]) -> dict[str, PlotData]:
+        """The plots of the Explore tab, from the session's own plot builder (the same sweeps in
+        the export's builder when that fails, leaving out a family that cannot be swept)."""
+        try:
+            return dict(self.session._plot_data(scn, result, False))
+        except Exception:  # noqa: BLE001 - any failure of the live builder: use the export's own
+            log.info("session plot data failed; using the export's own", exc_info=True)
+            return steady_plot_data(scn, result, notes=notes)
+
+    def _view_png(self, snap: dict[str, Any], state: bundle.ExportState) -> bytes | None:
+        w, h = snap["size"]
+        try:
+            img = self.session.client.get_render(
+                height=h, width=w, transport_format="png", timeout=RENDER_TIMEOUT
+            )
+        except Exception as exc:  # no WebGL, a timeout, or the client left: draw it with mplot3d
+            state.notes.append(f"view.png drawn with matplotlib: the browser did not render ({exc})")
+            return None
+        return png_bytes(img)
+
+    def _run(self, snap: dict[str, Any]) -> None:
+        s = self.session
+        self.last_error = None
+        try:
+            self._report(0.0, "solving…")
+            state = self.state(snap)
+            w, h = bundle.check_size(*snap["size"])
+            view = self._view_png(snap, state) if "view_png" in snap["items"] else None
+            files = bundle.export_files(
+                state, snap["items"], view_png=view, size=(w, h), progress=self._report
+            )
+            data = bundle.zip_bytes(files)
+            name = export_stem(state.scenario.title) + ".zip"
+            path = write_to_export_dir(name, data)
+            self.last_zip, self.last_path = data, path
+            if not self._closed:
+                s.client.send_file_download(path.name, data)
+                s.client.add_notification("Export written", str(path), color="green", auto_close_seconds=8.0)
+                self._report(1.0, f"written: `{path.name}` ({len(data) / 1e6:.2f} MB)")
+        except Exception as exc:  # report every failure to the user, keep the session alive
+            self.last_error = str(exc) or type(exc).__name__
+            log.exception("export failed")
+            if not self._closed:
+                s._notify_error("Export failed", exc)
+                self.status.content = f"export failed: {self.last_error}"
+        finally:
+            if not self._closed:
+                self.h["export"].disabled = False
+                self.progress.visible = False
