@@ -35,6 +35,7 @@ to curve in and is rejected. Units: SI (m, N, Pa, 1/m); slips dimensionless.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 from typing import Any
@@ -207,8 +208,18 @@ def _inflow_seeds(params: TyreParams, phi_gamma: float, n: int) -> np.ndarray:
 def trajectories(params: TyreParams, phi_gamma: float, n: int = 9, n_points: int = 80) -> list[np.ndarray]:
     """Bristle trajectories through the patch (5.15a): ``n`` polylines (k, 2) in m, each from the
     point where the bristle enters the patch to where it leaves it, equally spaced across the
-    family of circles about Cγ (straight lines for ϕγ = 0)."""
+    family of circles about Cγ (straight lines for ϕγ = 0). The geometry depends on the patch
+    and ϕγ only, so recent results are cached (the arrays are read-only)."""
     check_admissible(params, phi_gamma)
+    return list(_trajectories(params.shape, float(params.a), float(params.b), float(phi_gamma), int(n),
+                              int(n_points)))  # fmt: skip
+
+
+@functools.lru_cache(maxsize=64)
+def _trajectories(
+    shape: str, a: float, b: float, phi_gamma: float, n: int, n_points: int
+) -> tuple[np.ndarray, ...]:
+    params = TyreParams(shape=shape, a=a, b=b, Fz=1.0, mu=1.0, kx=1.0, ky=1.0)
     seeds = _inflow_seeds(params, phi_gamma, n)
     out: list[np.ndarray] = []
     L = 4.0 * (params.a + params.b)
@@ -233,8 +244,10 @@ def trajectories(params: TyreParams, phi_gamma: float, n: int = 9, n_points: int
         s_exit = lo
         ss = np.linspace(0.0, s_exit, n_points)
         xs, ys = advance(x0, y0, phi_gamma, ss)
-        out.append(np.column_stack([xs, ys]))
-    return out
+        line = np.column_stack([xs, ys])
+        line.setflags(write=False)
+        out.append(line)
+    return tuple(out)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -386,18 +386,19 @@ def _surface_mesh(pad: _Padded, heights: np.ndarray, **kw: Any) -> MeshItem:
 
 def _height_at(pad: _Padded, heights: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Surface height at book points (x, y): linear in x along the padded rows, then in y."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
     rows_y = pad.y[:, 0]
-    out = np.empty(len(x))
-    for k, (xk, yk) in enumerate(zip(x, y)):
-        j = int(np.clip(np.searchsorted(rows_y, yk), 1, len(rows_y) - 1))
-        hs = []
-        for r in (j - 1, j):
-            xr, hr = pad.x[r][::-1], heights[r][::-1]  # ascending x
-            hs.append(float(np.interp(xk, xr, hr)))
-        y0, y1 = rows_y[j - 1], rows_y[j]
-        w = 0.0 if y1 == y0 else float(np.clip((yk - y0) / (y1 - y0), 0.0, 1.0))
-        out[k] = (1.0 - w) * hs[0] + w * hs[1]
-    return out
+    j = np.clip(np.searchsorted(rows_y, y), 1, len(rows_y) - 1)
+    h = np.empty((2, x.size))
+    for side, rows in enumerate((j - 1, j)):
+        for r in np.unique(rows):  # one vectorised interpolation per row (points grouped by row)
+            sel = rows == r
+            h[side, sel] = np.interp(x[sel], pad.x[r][::-1], heights[r][::-1])  # ascending x
+    y0, y1 = rows_y[j - 1], rows_y[j]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(y1 == y0, 0.0, np.clip((y - y0) / (y1 - y0), 0.0, 1.0))
+    return (1.0 - w) * h[0] + w * h[1]
 
 
 def _polyline_segments(pts: np.ndarray) -> np.ndarray:
