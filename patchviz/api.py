@@ -8,6 +8,7 @@ an error when none applies), "numerical" (the march of :mod:`patchviz.core.stead
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
@@ -362,6 +363,20 @@ def _resample(s_src: np.ndarray, values: np.ndarray, s_out: np.ndarray) -> np.nd
     return np.stack([np.interp(s_out, s_src, v[:, j]) for j in range(v.shape[1])], axis=1)
 
 
+def _two_regime_slip(choice: str, params: Any, phi: np.ndarray) -> str:
+    """The two-regime model's slip functions (Sect. 6.2): "auto" takes Example 6.2.1's (6.52)
+    where it applies (no spin, isotropic tread, finite μ), the linear ones (6.58) for μ = ∞ (the
+    small-slip models of Fig. 6.5, with the moment) and the inverse of the brush model (6.32)
+    otherwise."""
+    if choice != "auto":
+        return choice
+    if math.isinf(params.mu):
+        return "linear"
+    if params.kx == params.ky and not np.any(np.asarray(phi) != 0.0):
+        return "translational"
+    return "inverse"
+
+
 def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> TransientRun:
     """Run every model of the scenario's [transient] section on the same s grid.
 
@@ -420,7 +435,12 @@ def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> Transie
             out[name] = {k: _resample(np.asarray(full.s), np.asarray(getattr(full, k)), s_out)
                          for k in ("Fx", "Fy", "Mz")}  # fmt: skip
         else:
-            r = ode.simulate(name, params, prog_ode, tr.distance, n_out=tr.n_out, initial=initial_ode)
+            opts = (
+                {"slip_function": _two_regime_slip(tr.two_regime_slip, params, ph)}
+                if name == "two_regime"
+                else {}
+            )
+            r = ode.simulate(name, params, prog_ode, tr.distance, n_out=tr.n_out, initial=initial_ode, **opts)
             out[name] = {
                 k: _resample(np.asarray(r.s), np.asarray(getattr(r, k)), s_out) for k in ("Fx", "Fy", "Mz")
             }

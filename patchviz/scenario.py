@@ -42,6 +42,10 @@ schema::
                                         #   scp_linear, two_regime
     initial = "undeformed"              # or "steady": the steady state of [transient.initial_slip]
     # n_out = 301                       # output points on s (default 301)
+    # two_regime_slip = "auto"          # slip functions of the two-regime model (Sect. 6.2):
+                                        #   "translational" (6.52), "linear" (6.58), "inverse" (6.32);
+                                        #   auto: (6.52) without spin (isotropic tread, finite mu),
+                                        #   (6.58) for mu = inf, the inverse otherwise
     [transient.initial_slip]            # same keys as [slip] (its own definition)
     sigma_y = -0.1
     [transient.input]                   # optional: slips against s, interpolated linearly
@@ -109,7 +113,8 @@ THEORIES = ("classic", "exact")
 METHODS = ("auto", "closed_form", "numerical")
 DEFAULT_GRID = (100, 40)
 TRANSIENT_MODELS = ("full_contact_patch", "scp_full", "scp_semi", "scp_linear", "two_regime")
-TRANSIENT_KEYS = ("distance", "models", "initial", "initial_slip", "input", "n_out")
+TRANSIENT_KEYS = ("distance", "models", "initial", "initial_slip", "input", "n_out", "two_regime_slip")
+TWO_REGIME_SLIPS = ("auto", "translational", "linear", "inverse")
 INITIAL_CONDITIONS = ("undeformed", "steady")
 MAX_DISTANCE = 100.0  # m
 MAX_INPUT_ROWS = 10_000
@@ -543,11 +548,14 @@ class TransientSpec:
     initial_slip: SlipSpec | None = None
     input: dict | None = None
     n_out: int = 301
+    two_regime_slip: str = "auto"
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"distance": self.distance, "models": list(self.models), "initial": self.initial}
         if self.n_out != 301:
             d["n_out"] = self.n_out
+        if self.two_regime_slip != "auto":
+            d["two_regime_slip"] = self.two_regime_slip
         if self.initial_slip is not None:
             d["initial_slip"] = self.initial_slip.to_dict()
         if self.input is not None:
@@ -594,7 +602,8 @@ def _transient_from_table(table: Any, slip: SlipSpec, Rr: float, eps_gamma: floa
     inp = None
     if "input" in t:
         inp = _input_table(t["input"], slip.definition, distance)
-    return TransientSpec(distance, tuple(models), initial, initial_slip, inp, int(n_out))
+    two = _choice("transient.two_regime_slip", t.get("two_regime_slip", "auto"), TWO_REGIME_SLIPS)
+    return TransientSpec(distance, tuple(models), initial, initial_slip, inp, int(n_out), two)
 
 
 def _input_table(table: Any, definition: str, distance: float) -> dict[str, list[float]]:

@@ -94,3 +94,33 @@ def test_errors_name_the_key(transient, parts):
 def test_override_distance():
     s = scenario_from_dict(scen(distance=0.3)).with_overrides(["transient.distance=0.6"])
     assert s.transient.distance == 0.6
+
+
+def test_two_regime_slip_functions_are_chosen_and_round_trip() -> None:
+    """[transient] two_regime_slip picks the two-regime model's slip functions (Sect. 6.2): auto
+    is (6.52) without spin, (6.58) for μ = ∞ (with Mz dynamics), the inverse (6.32) with spin."""
+    import numpy as np
+
+    from patchviz import api
+    from patchviz.api import _two_regime_slip
+    from patchviz.core.params import table_6_1
+    from patchviz.scenario import dumps_scenario, load_scenario, scenario_from_dict
+
+    p = table_6_1("rectangular", compliant=True)
+    assert _two_regime_slip("auto", p, np.zeros(2)) == "translational"
+    assert _two_regime_slip("auto", p, np.array([0.0, 1.0])) == "inverse"
+    assert _two_regime_slip("auto", p.__class__(**{**p.__dict__, "mu": float("inf")}), np.zeros(2)) == "linear"
+    assert _two_regime_slip("inverse", p, np.zeros(2)) == "inverse"
+    d = load_scenario("default").to_dict()
+    d["tyre"].update(Cx=6e5, Cy=2.4e5, mu="inf")
+    d["slip"] = {"sigma_y": 0.015}
+    d["transient"] = {"distance": 0.3, "models": ["two_regime"], "n_out": 31, "two_regime_slip": "linear"}
+    scn = scenario_from_dict(d)
+    assert scn.transient.two_regime_slip == "linear"
+    assert load_scenario(scn.to_dict()) == scn and "two_regime_slip" in dumps_scenario(scn)
+    run = api.solve_transient(scn)
+    mz = run.models["two_regime"]["Mz"]
+    assert mz[0] == 0.0 and -11.25 < mz[-1] < -5.0 and np.all(np.diff(mz) <= 1e-12)  # a transient of Mz
+    d["transient"]["two_regime_slip"] = "cubic"
+    with pytest.raises(ValueError, match=r"transient\.two_regime_slip = 'cubic'.*'translational'"):
+        scenario_from_dict(d)
