@@ -15,26 +15,16 @@ import argparse
 import math
 import os
 import platform
-import time
 from dataclasses import replace
 
 import numpy as np
+from bench_steady import best_time  # the same timing helper (this folder is on sys.path)
 
 from patchviz.core import exact, table_6_1
 from patchviz.core.grid import make_grid
 from patchviz.core.steady import solve_numerical
 
 PG, PP = 3.0, 0.333  # Figs. 5.3/5.4
-
-
-def best_time(fn, repeat: int) -> float:
-    fn()  # warm-up (JIT, caches)
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
 
 
 def main() -> None:

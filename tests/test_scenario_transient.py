@@ -109,7 +109,8 @@ def test_two_regime_slip_functions_are_chosen_and_round_trip() -> None:
     p = table_6_1("rectangular", compliant=True)
     assert _two_regime_slip("auto", p, np.zeros(2)) == "translational"
     assert _two_regime_slip("auto", p, np.array([0.0, 1.0])) == "inverse"
-    assert _two_regime_slip("auto", p.__class__(**{**p.__dict__, "mu": float("inf")}), np.zeros(2)) == "linear"
+    p_inf = p.__class__(**{**p.__dict__, "mu": float("inf")})
+    assert _two_regime_slip("auto", p_inf, np.zeros(2)) == "linear"
     assert _two_regime_slip("inverse", p, np.zeros(2)) == "inverse"
     d = load_scenario("default").to_dict()
     d["tyre"].update(Cx=6e5, Cy=2.4e5, mu="inf")

@@ -30,7 +30,7 @@ from ..equations import equation_images
 from ..presets import PresetEntry, list_presets, load_preset, save_user_preset
 from ..scenario import Scenario, scenario_from_dict
 from ..sweeps import Curve, CurveFamily
-from ..viz.plots import make_overlay_plot_data, make_plot_data, uplot_kwargs
+from ..viz.plots import make_overlay_plot_data, make_plot_data, reference_values, uplot_kwargs
 from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, wheel_pose
 from .export_panel import ExportPanel
 from .transient_panel import TransientPanel, TransientRequest
@@ -80,17 +80,6 @@ class Request:
     display: DisplayOptions
     serial: int
     transient: TransientRequest = TransientRequest(False, None, 0.0)
-
-
-def _others(current: float, refs: tuple[float, ...], n: int = 3) -> tuple[float, ...]:
-    """Reference values for the extra plot curves: ``refs`` without the current value, and one
-    more value so that the count stays ``n`` (a fixed count keeps the plot series stable)."""
-    out = [r for r in refs if abs(r - current) > 1e-9 * max(1.0, abs(r))][:n]
-    extra = max(refs) * 1.5
-    while len(out) < n:
-        out.append(extra)
-        extra *= 1.5
-    return tuple(out)
 
 
 def _camber(scn: Scenario) -> float:
@@ -828,8 +817,8 @@ class ClientSession:
             lat = vals.get("alpha_deg", math.degrees(vals.get("alpha", math.atan(vals.get("kappa_y", 0.0)))))
             lat_marker = lat
         Fx, Fy, Mz = float(result.Fx), float(result.Fy), float(result.Mz)
-        ref_lat = _others(lat, (0.05, 0.1, 0.2) if pdef == "theoretical" else (3.0, 6.0, 12.0))
-        ref_lon = _others(lon, (0.0, 0.1, 0.2))
+        ref_lat = reference_values(lat, (0.05, 0.1, 0.2) if pdef == "theoretical" else (3.0, 6.0, 12.0))
+        ref_lon = reference_values(lon, (0.0, 0.1, 0.2))
         out: dict[str, Any] = {}
         lats, lons = (lat, *ref_lat), (lon, *ref_lon)
         fc = self._sweep_cached(

@@ -22,18 +22,11 @@ from .. import api
 from ..core.result import SteadyResult
 from ..scenario import Scenario, scenario_from_dict
 from ..sweeps import Curve, CurveFamily
-from ..viz.plots import make_plot_data
+from ..viz.plots import MODEL_LABELS, make_plot_data
 
 if TYPE_CHECKING:
     from .session import ClientSession
 
-MODEL_LABELS = {
-    "full_contact_patch": "nonlinear full contact patch (Ch. 4)",
-    "scp_full": "single contact point, full-nonlinear (6.6)",
-    "scp_semi": "single contact point, semi-nonlinear (6.11)",
-    "scp_linear": "single contact point, linear (6.14)",
-    "two_regime": "two-regime model (6.28)",
-}
 NEEDS_COMPLIANT = ("scp_full", "scp_semi", "scp_linear")
 INITIAL_LABELS = ("undeformed", "steady state of the initial slips")
 PROGRAM_LABELS = ("step at s = 0", "ramp", "sine")

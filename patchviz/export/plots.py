@@ -21,18 +21,11 @@ import numpy as np
 from .. import sweeps
 from ..scenario import Scenario
 from ..sweeps import Curve, CurveFamily
-from ..viz.plots import PlotData, make_plot_data
+from ..viz.plots import MODEL_LABELS, PlotData, make_plot_data, reference_values
 from .common import axis_label, check_finite, figure_bytes, new_figure
 
 PLOT_N = 81
 PLOT_GRID = (60, 16)
-MODEL_LABELS = {
-    "full_contact_patch": "nonlinear full contact patch (Ch. 4)",
-    "scp_full": "single contact point, full-nonlinear (6.6)",
-    "scp_semi": "single contact point, semi-nonlinear (6.11)",
-    "scp_linear": "single contact point, linear (6.14)",
-    "two_regime": "two-regime model (6.28)",
-}
 
 
 def _series_points(pd: PlotData, i: int) -> tuple[np.ndarray, np.ndarray]:
@@ -84,15 +77,6 @@ def plot_figure_bytes(pd: PlotData, fmt: str, width_px: int = 800, height_px: in
 
 
 # ---------------------------------------------------------------------------- data (headless)
-def _others(current: float, refs: tuple[float, ...], n: int = 3) -> tuple[float, ...]:
-    out = [r for r in refs if abs(r - current) > 1e-9 * max(1.0, abs(r))][:n]
-    extra = max(refs) * 1.5
-    while len(out) < n:
-        out.append(extra)
-        extra *= 1.5
-    return tuple(out)
-
-
 def steady_plot_data(
     scn: Scenario, result: Any, grid: tuple[int, int] = PLOT_GRID, notes: list[str] | None = None
 ) -> dict[str, PlotData]:
@@ -112,8 +96,8 @@ def steady_plot_data(
         lon = vals.get("kappa_x", 0.0)
         lat = vals.get("alpha_deg", math.degrees(vals.get("alpha", math.atan(vals.get("kappa_y", 0.0)))))
     Fx, Fy, Mz = float(result.Fx), float(result.Fy), float(result.Mz)
-    lats = (lat, *_others(lat, (0.05, 0.1, 0.2) if pdef == "theoretical" else (3.0, 6.0, 12.0)))
-    lons = (lon, *_others(lon, (0.0, 0.1, 0.2)))
+    lats = (lat, *reference_values(lat, (0.05, 0.1, 0.2) if pdef == "theoretical" else (3.0, 6.0, 12.0)))
+    lons = (lon, *reference_values(lon, (0.0, 0.1, 0.2)))
     out: dict[str, PlotData] = {}
 
     def family(keys: str, build: Any) -> None:

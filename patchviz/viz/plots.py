@@ -265,3 +265,24 @@ def uplot_kwargs(pd: PlotData) -> dict:
         "legend": {"show": True},
         "aspect": 1.3,
     }
+
+
+# labels of the transient models (Ch. 4, Ch. 6), shared by the explorer and the exports
+MODEL_LABELS = {
+    "full_contact_patch": "nonlinear full contact patch (Ch. 4)",
+    "scp_full": "single contact point, full-nonlinear (6.6)",
+    "scp_semi": "single contact point, semi-nonlinear (6.11)",
+    "scp_linear": "single contact point, linear (6.14)",
+    "two_regime": "two-regime model (6.28)",
+}
+
+
+def reference_values(current: float, refs: tuple[float, ...], n: int = 3) -> tuple[float, ...]:
+    """Reference values for the extra plot curves: ``refs`` without the current value, and one
+    more value so that the count stays ``n`` (a fixed count keeps the plot series stable)."""
+    out = [r for r in refs if abs(r - current) > 1e-9 * max(1.0, abs(r))][:n]
+    extra = max(refs) * 1.5
+    while len(out) < n:
+        out.append(extra)
+        extra *= 1.5
+    return tuple(out)
