@@ -316,9 +316,13 @@ def test_transient_with_varying_camber_and_slip_against_the_characteristics() ->
     assert errs[-1] < 3e-6
 
 
-def test_exact_transient_rejects_a_compliant_carcass() -> None:
+def test_exact_transient_rejects_a_compliant_carcass_and_a_run_too_big_to_store() -> None:
     with pytest.raises(ValueError, match="rigid carcass"):
         exact.solve_exact_transient(table_6_1("rectangular", compliant=True), [0.0], 0.0, 0.1, 1.0, 0.0, 0.1)
+    with pytest.raises(
+        ValueError, match=r"transient\.n_out = 20001 .*valid range: n_out \* nodes <= 4000000"
+    ):
+        exact.solve_exact_transient(RECT, [0.0], 0.0, 0.1, 1.0, 0.0, 0.1, n_out=20001, n_xi=100, n_eta=40)
 
 
 # ------------------------------------------------------------------------------- limited friction

@@ -186,3 +186,24 @@ def test_geometrical_camber_and_exact_transient(app):
         )
     finally:
         c.close()
+
+
+def test_ellipse_beyond_its_condition_says_so_in_the_readout(app):
+    """Vanishing sliding on the ellipse with a² > b(b + 1/|ϕγ|) (Sect. 5.1.3.2): the closed form
+    (5.43) does not hold, the numerical route solves it and the readout says why."""
+    c, session = connect(app)
+    try:
+        c.set_gui_value(control(c, "Shape").uuid, "elliptical")
+        c.set_gui_value(control(c, "μ = ∞ (vanishing sliding)").uuid, True)
+        c.set_gui_value(control(c, "Theory").uuid, EXACT)
+        assert c.wait_for(lambda: session.scenario.solve.theory == "exact", timeout=TIMEOUT)
+        c.set_gui_value(control(c, "ϕγ camber spin (1/m)").uuid, 18.0)  # limit b/(a² − b²) = 16 1/m
+        assert c.wait_for(lambda: session.scenario.slip.phi_gamma == pytest.approx(18.0), timeout=TIMEOUT)
+        settle(c, session)
+        r = session.last_result
+        assert r.method == "numerical" and r.notes and "a^2 <= b(b + 1/|phi_gamma|)" in r.notes[0]
+        html = next(g.props["content"] for g in c.gui_components() if g.kind == "html" and "route" in
+                    str(g.props.get("content", "")))  # fmt: skip
+        assert "numerical route" in html and "a^2 &lt;= b(b + 1/|phi_gamma|)" in html
+    finally:
+        c.close()

@@ -960,7 +960,11 @@ class ClientSession:
             f'font-variant-numeric:tabular-nums"><b>{v}</b></td></tr>'
             for k, v in rows
         )
-        return f'<table style="font-size:0.9em;width:100%">{cells}</table>'
+        notes = "".join(  # what the solver decided, e.g. the ellipse condition of Sect. 5.1.3.2
+            f'<div style="font-size:0.8em;color:#8a4b00">{html.escape(n)}</div>'
+            for n in getattr(r, "notes", ())
+        )
+        return f'<table style="font-size:0.9em;width:100%">{cells}</table>{notes}'
 
     def _equations_md(self, r: Any) -> str:
         p = r.params

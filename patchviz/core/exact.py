@@ -67,6 +67,7 @@ RECT_EQUATIONS = ("5.29", "5.30a", "5.30b", "5.30c", "5.31a", "5.31b", "5.31c", 
 ELLIPSE_EQUATIONS = ("5.39", "5.40a", "5.41", "5.42a", "5.42b", "5.43")
 TRANSIENT_EQUATIONS = ("5.3", "5.22", "5.23", "5.24", "5.25", "5.26")
 DOMAIN_NAMES = {1: "P1", 2: "P2", 3: "P3"}
+MAX_STORED_VALUES = 4_000_000  # node values per field of a transient (5 fields of 32 MB at most)
 PHI_GAMMA_ZERO = 1e-12  # |ϕγ| below this (1/m): straight trajectories (the radius exceeds 1e12 m)
 
 
@@ -1021,6 +1022,12 @@ def solve_exact_transient(
     elif initial != "undeformed":
         raise ValueError(
             f"initial = {initial!r} is not valid; valid: 'undeformed' or ('steady', (σx, σy, ϕγ, ϕψ))"
+        )
+    if fields and int(n_out) * grid.x.size > MAX_STORED_VALUES:
+        raise ValueError(
+            f"transient.n_out = {n_out} with a grid of {grid.x.size} nodes would store "
+            f"{int(n_out) * grid.x.size} node values per field; valid range: n_out * nodes <= "
+            f"{MAX_STORED_VALUES} (n_out <= {MAX_STORED_VALUES // grid.x.size} on this grid)"
         )
     s_out = np.linspace(0.0, d, int(n_out))
     px = np.ascontiguousarray(grid.x.reshape(-1))
