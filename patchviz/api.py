@@ -399,11 +399,10 @@ def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> Transie
     params = scn.tyre
     knots, sx, sy, ph = scn.transient_program()
     if tr.input is None:
-        prog_pde = pde.TransientInput.step(float(sx[0]), float(sy[0]), float(ph[0]))
-        prog_ode = ode.SlipProgram.step(float(sx[0]), float(sy[0]), float(ph[0]))
+        program = pde.TransientInput.step(float(sx[0]), float(sy[0]), float(ph[0]))
     else:
-        prog_pde = pde.TransientInput.table(knots, sigma_x=sx, sigma_y=sy, phi=ph)
-        prog_ode = ode.SlipProgram.table(knots, sigma_x=sx, sigma_y=sy, phi=ph)
+        program = pde.TransientInput.table(knots, sigma_x=sx, sigma_y=sy, phi=ph)
+    prog_ode = ode.SlipProgram.from_input(program)  # one program for the patch and the Ch. 6 models
     s_out = np.linspace(0.0, tr.distance, tr.n_out)
     n_xi, n_eta = scn.solve.grid
     initial_pde: Any = "undeformed"
@@ -430,7 +429,7 @@ def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> Transie
             out[name] = {k: np.asarray(getattr(full, k), dtype=float) for k in ("Fx", "Fy", "Mz")}
         elif name == "full_contact_patch":
             full = pde.solve_transient(
-                params, prog_pde, tr.distance, n_xi=n_xi, n_eta=n_eta, initial=initial_pde
+                params, program, tr.distance, n_xi=n_xi, n_eta=n_eta, initial=initial_pde
             )
             out[name] = {k: _resample(np.asarray(full.s), np.asarray(getattr(full, k)), s_out)
                          for k in ("Fx", "Fy", "Mz")}  # fmt: skip

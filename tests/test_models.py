@@ -529,3 +529,29 @@ def test_bad_inputs_raise_value_errors_naming_the_parameter():
     assert mdl.simulate("two_regime", RIGID, prog, 0.5, n_out=11).Fx[-1] == pytest.approx(
         brush(P, 0.1, 0)[0], rel=1e-4
     )
+
+
+@pytest.mark.parametrize(
+    "pair",
+    [
+        ("step", dict(sigma_x=0.05, sigma_y=0.1)),
+        ("ramp", dict(sigma_y=0.1, length=0.1)),
+        ("sine", dict(sigma_y=0.05, wavelength=0.3)),
+    ],
+)
+def test_one_program_drives_both_kinds_of_model(pair) -> None:
+    """SlipProgram.from_input: the full contact patch's TransientInput as the Ch. 6 models' input,
+    the same as the SlipProgram built directly (and simulate takes either)."""
+    from patchviz.core.transient import TransientInput
+
+    kind, kw = pair
+    inp = getattr(TransientInput, kind)(**kw)
+    direct = getattr(mdl.SlipProgram, kind)(**kw)
+    conv = mdl.SlipProgram.from_input(inp)
+    s = np.linspace(0.0, 0.6, 61)
+    for a, b in zip(conv.at(s), direct.at(s)):
+        np.testing.assert_allclose(a, b, atol=1e-15)
+    p = table_6_1("rectangular", compliant=True)
+    r1 = mdl.simulate("scp_linear", p, inp, 0.6, n_out=31)
+    r2 = mdl.simulate("scp_linear", p, direct, 0.6, n_out=31)
+    np.testing.assert_allclose(r1.Fy, r2.Fy, rtol=1e-6, atol=1e-6)

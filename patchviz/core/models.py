@@ -252,6 +252,18 @@ class SlipProgram:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
+    def from_input(cls, program: Any) -> SlipProgram:
+        """The same input as a :class:`~patchviz.core.transient.TransientInput` of the full contact
+        patch (step, ramp, sine, table, wheel series): channels evaluated by its ``at`` (2.1),
+        its breakpoints kept, so that both kinds of model see one program."""
+
+        def channel(i: int) -> Channel:
+            return lambda s: program.at(s)[i]
+
+        bps = tuple(float(b) for b in program.breakpoints())
+        return cls(channel(0), channel(1), channel(2), bps, label=f"{program.kind} input")
+
+    @classmethod
     def from_functions(
         cls,
         sigma_x: Any = 0.0,
@@ -429,8 +441,16 @@ class SlipProgram:
 
 
 def _check_program(program: Any) -> SlipProgram:
+    """A :class:`SlipProgram`; the full contact patch's :class:`~patchviz.core.transient.TransientInput`
+    is accepted as well (one input program drives every model)."""
+    from .transient import TransientInput
+
+    if isinstance(program, TransientInput):
+        return SlipProgram.from_input(program)
     if not isinstance(program, SlipProgram):
-        raise ValueError(f"program = {program!r} is not valid; valid values: a SlipProgram")
+        raise ValueError(
+            f"program = {program!r} is not valid; valid values: a SlipProgram or a TransientInput"
+        )
     return program
 
 
