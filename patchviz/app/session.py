@@ -34,7 +34,7 @@ from ..viz.plots import make_overlay_plot_data, make_plot_data, reference_values
 from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, wheel_pose
 from .export_panel import ExportPanel
 from .transient_panel import TransientPanel, TransientRequest
-from .worker import BUSY_WAITING, LatestValueWorker, render_load
+from .worker import BUSY_WAITING, LatestValueWorker, gate_released, render_load
 
 if TYPE_CHECKING:
     from .server import ExplorerServer
@@ -638,7 +638,10 @@ class ClientSession:
         plots = None
         if do_plots:
             try:
-                plots = self._plot_data(req.scenario, result, coarse)
+                # the exact theory's sweeps take a while: let other clients render meanwhile
+                long = req.scenario.solve.theory == "exact"
+                with gate_released() if long else contextlib.nullcontext():
+                    plots = self._plot_data(req.scenario, result, coarse)
             except ValueError as exc:  # a sweep the theory does not admit: keep the old plots
                 log.info("plots not updated: %s", exc)
         eq_key = (result.model, scn.tyre.shape, scn.tyre.thin)
@@ -668,7 +671,8 @@ class ClientSession:
             tscn = tscn.with_solve(grid=[min(n_xi, COARSE_GRID[0]), min(n_eta, COARSE_GRID[1])])
         panel = self.transient
         try:
-            run, new = panel.ensure_run(tscn)
+            with gate_released():  # a new run may take a while: let other clients render
+                run, new = panel.ensure_run(tscn)
             snap = panel.snapshot(run, req.transient.s_bar)
             if snap is None:  # no full contact patch: show the steady state of the slips
                 snap = api.solve(tscn)

@@ -16,10 +16,11 @@ waiting.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 log = logging.getLogger(__name__)
@@ -45,13 +46,18 @@ class RenderGate:
         with self._lock:
             return len(self._queue)
 
-    def acquire(self) -> None:
+    def acquire(self, first: bool = False) -> None:
+        """Wait for a slot; ``first`` queues at the head (a render resuming after
+        :func:`gate_released`, so that giving the gate back costs it no extra turn)."""
         with self._lock:
             if self._busy < self.slots and not self._queue:
                 self._busy += 1
                 return
             ev = threading.Event()
-            self._queue.append(ev)
+            if first:
+                self._queue.insert(0, ev)
+            else:
+                self._queue.append(ev)
             self.waiting_peak = max(self.waiting_peak, len(self._queue))
         ev.wait()  # release() hands its slot over: _busy already counts this worker
 
@@ -71,6 +77,27 @@ class RenderGate:
 
 
 DEFAULT_GATE = RenderGate()
+_held = threading.local()  # the gate this thread's worker holds while it renders
+
+
+@contextlib.contextmanager
+def gate_released() -> Iterator[None]:
+    """Within a render, give the gate back for a long computation that does not touch the
+    client (a plot sweep, a transient run: compiled kernels that release the GIL), so that other
+    clients' frames are rendered meanwhile; the gate is taken again afterwards, ahead of the
+    waiting renders (the interrupted frame is finished next). Outside a gated render it does
+    nothing."""
+    gate = getattr(_held, "gate", None)
+    if gate is None:
+        yield
+        return
+    gate.release()
+    _held.gate = None
+    try:
+        yield
+    finally:
+        gate.acquire(first=True)
+        _held.gate = gate
 
 
 class LatestValueWorker:
@@ -159,10 +186,13 @@ class LatestValueWorker:
                     else:
                         request, coarse = last, False
                         self._needs_full = False
+                _held.gate = gate
                 try:
                     self._render(request, coarse)
                 except Exception:  # a failed frame must not kill the session
                     log.exception("render failed")
+                finally:
+                    _held.gate = None
             finally:
                 if gate is not None:
                     gate.release()
