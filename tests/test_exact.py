@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -383,6 +383,7 @@ _pp = st.floats(-10.0, 10.0, allow_nan=False)
 
 @settings(max_examples=25, deadline=None)
 @given(sx=_slip, sy=_slip, pg=_pg, pp=_pp, ell=st.booleans())
+@example(sx=0.0, sy=2.443326592459649e-12, pg=0.0, pp=0.0, ell=False)  # a trial below the tolerance at qz = 0
 def test_friction_bound_symmetry_and_adhesion_mask(sx, sy, pg, pp, ell) -> None:
     """|Ft| <= μFz; mirror symmetry y → −y (σy, ϕγ, ϕψ → −σy, −ϕγ, −ϕψ: Fx even, Fy and Mz odd);
     the adhesion mask is |K u| <= μqz and sliding bristles sit on the friction limit."""
@@ -421,3 +422,18 @@ def test_transient_reaches_the_steady_state(sx, sy, pg, pp) -> None:
     tail = r.s >= 0.3
     tol = 2e-3 * p.mu * p.Fz
     assert np.all(np.abs(r.Fx[tail] - float(s_.Fx)) < tol) and np.all(np.abs(r.Fy[tail] - float(s_.Fy)) < tol)
+
+
+def test_a_batch_reuses_the_traced_paths_without_changing_a_bit() -> None:
+    """The kernel traces the entry points once per ϕγ and reuses them along a batch; every batch
+    point equals its own solve exactly, also where ϕγ changes along the batch."""
+    g = make_grid(RECT, 20, 8)
+    sx = np.array([-0.2, 0.0, 0.1, 0.3, 0.05])
+    pg = np.array([3.0, 3.0, 1.0, 1.0, 3.0])
+    batch = exact.solve_exact_numerical(RECT, sx, 0.05, pg, 0.333, grid=g, fields=True)
+    for i in range(sx.size):
+        one = exact.solve_exact_numerical(RECT, sx[i], 0.05, pg[i], 0.333, grid=g)
+        assert (float(one.Fx), float(one.Fy), float(one.Mz)) == (batch.Fx[i], batch.Fy[i], batch.Mz[i])
+        assert np.array_equal(one.domains, batch.domains[i]) and np.array_equal(
+            one.fields.uy, batch.fields.uy[i]
+        )

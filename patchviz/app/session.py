@@ -63,8 +63,8 @@ PLOT_GRID_REST = (60, 16)
 PLOT_INTERVAL = 0.1  # s: plots refresh at most ~10 times a second while a slider moves
 PLOT_N = 81
 # the exact theory (Ch. 5) sweeps trajectories node by node: coarser plot grids and fewer points
-PLOT_GRID_EXACT_INTERACTIVE = (24, 8)
-PLOT_GRID_EXACT_REST = (40, 12)
+PLOT_GRID_EXACT_INTERACTIVE = (30, 12)
+PLOT_GRID_EXACT_REST = (50, 16)
 PLOT_N_EXACT = 41
 PLOT_N_EXACT_REST = 61
 TRANSLATIONAL_KEYS = frozenset({"sigma_x", "sigma_y", "kappa_x", "kappa_y", "alpha", "alpha_deg"})

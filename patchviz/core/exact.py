@@ -426,10 +426,10 @@ def _friction(tx, ty, lim, kx, ky, mu, tol):  # pragma: no cover
     if mu == math.inf:  # vanishing sliding: always adhesion (and no inf·0 at the trailing edge)
         return tx, ty, -1.0
     e = math.sqrt((kx * tx) ** 2 + (ky * ty) ** 2) - lim
+    if lim <= 0.0:  # no pressure (the trailing edge): no stress, however small the trial
+        return 0.0, 0.0, e
     if e <= tol:
         return tx, ty, e
-    if lim <= 0.0:
-        return 0.0, 0.0, e
     if kx == ky:
         r = lim / (e + lim)
         return tx * r, ty * r, e
@@ -532,17 +532,36 @@ def _steady_point(x, y, sx, sy, pg, pp, kx, ky, mu, tol, a, b, rect, qstar, qlim
 @njit(cache=True, nogil=True)
 def _steady_kernel(sx, sy, pg, pp, kx, ky, mu, tol, a, b, rect, qstar, px, py, qlim, w, h, store,
                    ux_o, uy_o, vs_o, ex_o, sig_o, dom_o, out):  # fmt: skip  # pragma: no cover
+    """Forces (and with ``store`` the node fields) for each slip point of the batch. The entry
+    points and travelled distances depend on ϕγ only: they are traced once and reused while ϕγ
+    stays the same along the batch (a Gough curve over σ)."""
     nb = sx.shape[0]
     nn = px.shape[0]
+    ent_x = np.empty(nn)
+    ent_y = np.empty(nn)
+    ent_s = np.empty(nn)
+    ent_d = np.empty(nn, dtype=np.int8)
+    traced = math.nan
     for ib in range(nb):
+        if not pg[ib] == traced:  # (NaN never equals: the first point always traces)
+            for i in range(nn):
+                ex, ey, Sig, _ = _trace_back(px[i], py[i], pg[ib], a, b, rect, h, 1e300)
+                ent_x[i] = ex
+                ent_y[i] = ey
+                ent_s[i] = Sig
+                ent_d[i] = _domain_code(ex, ey, pg[ib], a, b, rect)
+            traced = pg[ib]
         fx = 0.0
         fy = 0.0
         mz = 0.0
         ad = 0.0
         for i in range(nn):
-            ux, uy, vs, e, Sig, dom = _steady_point(
-                px[i], py[i], sx[ib], sy[ib], pg[ib], pp[ib], kx, ky, mu, tol, a, b, rect, qstar, qlim[i], h
-            )
+            Sig = ent_s[i]
+            n = int(math.ceil(Sig / h - 1e-9))
+            if n < 1:
+                n = 1
+            ux, uy, vs, e = _integrate(0.0, 0.0, ent_x[i], ent_y[i], Sig, n, sx[ib], sy[ib], pg[ib], pp[ib],
+                                       kx, ky, mu, tol, a, b, rect, qstar, qlim[i])  # fmt: skip
             qx = kx * ux
             qy = ky * uy
             fx += w[i] * qx
@@ -556,7 +575,7 @@ def _steady_kernel(sx, sy, pg, pp, kx, ky, mu, tol, a, b, rect, qstar, px, py, q
                 vs_o[ib, i] = vs
                 ex_o[ib, i] = e
                 sig_o[ib, i] = Sig
-                dom_o[ib, i] = dom
+                dom_o[ib, i] = ent_d[i]
         out[ib, 0] = fx
         out[ib, 1] = fy
         out[ib, 2] = mz
