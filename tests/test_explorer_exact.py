@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from support.explorer import connect_session, control, settle
+from support.explorer import connect_session, control, explorer_app, settle
 from support.viser_client import ViserTestClient
 
 from patchviz.app.server import ExplorerServer
@@ -17,12 +17,7 @@ TIMEOUT = 60.0
 EXACT = "exact (Ch. 5)"
 
 
-@pytest.fixture()
-def app(tmp_path, monkeypatch):
-    monkeypatch.setenv("PATCHVIZ_HOME", str(tmp_path / "home"))
-    server = ExplorerServer(port=0)
-    yield server
-    server.stop()
+app = explorer_app  # the fixture of support.explorer
 
 
 def connect(app: ExplorerServer) -> tuple[ViserTestClient, object]:

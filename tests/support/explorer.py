@@ -3,13 +3,26 @@ a control by label, wait until the worker and the messages settle."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
+
+import pytest
 
 from patchviz.app.server import ExplorerServer
 
 from .viser_client import ViserTestClient
 
 TIMEOUT = 60.0
+
+
+@pytest.fixture()
+def explorer_app(tmp_path: Any, monkeypatch: Any) -> Iterator[ExplorerServer]:
+    """An explorer on a free port with its own user folder (import it into a test module as
+    ``app``)."""
+    monkeypatch.setenv("PATCHVIZ_HOME", str(tmp_path / "home"))
+    server = ExplorerServer(port=0)
+    yield server
+    server.stop()
 
 
 def connect_session(
