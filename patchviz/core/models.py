@@ -95,7 +95,7 @@ from scipy.optimize import brentq
 from . import closed
 from . import slips as sl
 from . import steady as steady_mod
-from .params import TyreParams
+from .params import TyreParams, check_finite
 
 __all__ = [
     "MODEL_NAMES",
@@ -220,13 +220,7 @@ def _channel(name: str, value: Any) -> Channel:
 
 
 def _finite_number(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number; valid range: finite real numbers") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} = {value!r} is not finite; valid range: finite real numbers")
-    return v
+    return check_finite(name, value)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,18 @@ from typing import Any
 SHAPES = ("rectangular", "elliptical")
 
 
+def check_finite(name: str, value: Any, valid: str = "finite real numbers") -> float:
+    """``value`` as a float; ValueError naming ``name``, the value and ``valid`` when it is not a
+    number or not finite. Shared by the input programs of the transient models."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not a number; valid range: {valid}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} = {value!r} is not finite; valid range: {valid}")
+    return v
+
+
 def _check_positive(name: str, value: float, allow_inf: bool = False) -> float:
     try:
         v = float(value)

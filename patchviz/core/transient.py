@@ -83,7 +83,7 @@ import numpy as np
 
 from . import pressure
 from .grid import PatchGrid, make_grid, strip_loads, validate_grid
-from .params import TyreParams
+from .params import TyreParams, check_finite
 from .result import Edge, Fields, outline_edges
 from .steady import adhesion_tolerance, aniso_return_lambda, march
 
@@ -126,13 +126,7 @@ _KINDS = ("step", "ramp", "sine", "table")
 
 # ============================================================================ input programs
 def _finite(name: str, v: Any, valid: str = "a finite real number") -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {v!r} is not a number; valid range: {valid}") from None
-    if not math.isfinite(x):
-        raise ValueError(f"{name} = {v!r} is out of range; valid range: {valid}")
-    return x
+    return check_finite(name, v, valid)
 
 
 def _triple(name: str, v: Any) -> tuple[float, float, float]:
