@@ -420,7 +420,7 @@ def test_transient_reaches_the_steady_state(sx, sy, pg, pp) -> None:
     )
     assert np.all(np.hypot(r.Fx, r.Fy) <= p.mu * p.Fz * (1 + 1e-9))
     tail = r.s >= 0.3
-    tol = 2e-3 * p.mu * p.Fz
+    tol = 5e-3 * p.mu * p.Fz  # coarse 20x8 grid: with spin the return mapping is first order in the step
     assert np.all(np.abs(r.Fx[tail] - float(s_.Fx)) < tol) and np.all(np.abs(r.Fy[tail] - float(s_.Fy)) < tol)
 
 
