@@ -69,7 +69,9 @@ def test_save_stays_in_the_user_folder_and_never_touches_shipped_presets(home):
         assert load_scenario(path) == scn
     assert _digest(shipped) == before
     names = sorted(p.name for p in (home / "presets").iterdir())
-    assert names[:2] == ["default.toml", "presets_default.toml"] and len(names) == 3
+    # The absolute path's stem depends on where the package is installed.
+    third = presets.sanitise_name(str(shipped / "default")) + ".toml"
+    assert names == sorted({"default.toml", "presets_default.toml", third})
 
 
 def test_a_user_folder_that_is_the_shipped_folder_is_refused(tmp_path, monkeypatch):
