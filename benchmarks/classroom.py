@@ -27,14 +27,17 @@ Measured:
 Targets (issue 7): p95 <= 300 ms, every client's final state correct, memory back within 150 MB
 of the start after all disconnect, no growth over 1000 connect/disconnect cycles.
 
+The server is ``patchviz serve --processes N`` with N = ``--processes`` (default ``auto``: the
+count ``patchviz serve --host 0.0.0.0`` picks on this machine for a class, one per core) and
+``--front`` (how several processes share the address).
+
 Run:  python benchmarks/classroom.py --clients 30 --duration 60 --rate 10 --cycles 1000
-      [--port 0] [--inprocess] [--json out.json]
+      [--processes auto|N] [--front auto|shared|proxy] [--port 0] [--inprocess] [--json out.json]
 """
 
 from __future__ import annotations
 
 import argparse
-import http.client
 import json
 import math
 import os
@@ -143,21 +146,6 @@ def proc_sample(pid: int | list[int]) -> dict[str, float]:
     return {"t": time.perf_counter(), "cpu": cpu, "rss": rss, "threads": threads}
 
 
-def explorer_port(port: int) -> int:
-    """The port a browser ends up on: ``serve --processes N`` answers with a redirect to one
-    of its processes (round robin), a single server serves the page itself."""
-    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=TIMEOUT)
-    try:
-        conn.request("GET", "/")
-        r = conn.getresponse()
-        r.read()
-        loc = r.getheader("Location") if r.status in (301, 302, 303, 307) else None
-    finally:
-        conn.close()
-    m = re.search(r":(\d+)(/|$)", loc or "")
-    return int(m.group(1)) if m else port
-
-
 class Sampler:
     """Samples a process every ``dt`` s in a thread; phases are marked by name."""
 
@@ -201,11 +189,10 @@ def free_port() -> int:
 class ChildServer:
     """``python -m patchviz serve`` in a child process; ``port`` is the one it printed."""
 
-    def __init__(self, port: int, home: str, processes: int = 1) -> None:
+    def __init__(self, port: int, home: str, processes: int = 1, front: str = "auto") -> None:
         env = dict(os.environ, PYTHONUNBUFFERED="1", PATCHVIZ_HOME=home)
         cmd = [sys.executable, "-m", "patchviz", "serve", "--host", "127.0.0.1", "--port", str(port)]
-        if processes > 1:
-            cmd += ["--processes", str(processes)]
+        cmd += ["--processes", str(processes), "--front", front]
         self.proc = subprocess.Popen(
             cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, encoding="utf-8", env=env
         )
@@ -324,7 +311,6 @@ class Student:
 
     def connect(self, port: int) -> None:
         self.own_keys.add(self.expected.key(1.0, 0.1))  # the initial state (default scenario)
-        port = explorer_port(port)
         self.client = FrameClient(port, timeout=TIMEOUT, keep_payloads=False, on_frame=self.on_frame)
         c = self.client
 
@@ -417,8 +403,10 @@ def run_classroom(
     rate: float,
     quiet: float = 1.0,
     settle: tuple[float, float] = (1.0, 3.0),
+    during: Callable[[], None] | None = None,
 ) -> dict[str, Any]:
-    """Connect ``clients`` students, drag, check the final states, disconnect; returns the figures."""
+    """Connect ``clients`` students, drag, check the final states, disconnect; returns the figures.
+    ``during`` is called once while all are connected (after the drag)."""
     expected = Expected()
     sampler = Sampler(pid)
     res: dict[str, Any] = {"clients": clients, "duration": duration, "rate": rate}
@@ -450,6 +438,8 @@ def run_classroom(
             s.check_final(quiet, TIMEOUT)
         sampler.mark("settled")
         res["bytes"] = sum(s.client.bytes_received for s in students if s.client) - bytes0
+        if during is not None:
+            during()
     finally:
         for s in students:
             if s.client is not None:
@@ -600,16 +590,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--port", type=_bounded(int, 0, 65535), default=0, help="0: a free port")
     ap.add_argument("--inprocess", action="store_true", help="run the server in this process")
     ap.add_argument(
-        "--processes", type=_bounded(int, 1, 64), default=1, help="serve --processes N (one address)"
+        "--processes",
+        type=lambda t: "auto" if t == "auto" else _bounded(int, 1, 64)(t),
+        default="auto",
+        help="serve --processes N (one address); auto (default): the count `patchviz serve --host "
+        "0.0.0.0` picks on this machine for a class (one per core, at most 8)",
+    )
+    ap.add_argument(
+        "--front", choices=("auto", "shared", "proxy"), default="auto", help="serve --front (processes > 1)"
     )
     ap.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = ap.parse_args(argv)
+    if args.processes == "auto":
+        from patchviz.app.pool import auto_processes
+
+        args.processes = auto_processes("0.0.0.0")
     import tempfile
 
     with tempfile.TemporaryDirectory() as home:
         os.environ.setdefault("PATCHVIZ_HOME", home)
         port = args.port or free_port()
-        server = LocalServer(port) if args.inprocess else ChildServer(port, home, args.processes)
+        server = LocalServer(port) if args.inprocess else ChildServer(port, home, args.processes, args.front)
         try:
             res = run_classroom(server.port, server.pid, args.clients, args.duration, args.rate)
             cyc = run_cycles(server.port, server.pid, args.cycles) if args.cycles else None
@@ -617,6 +618,8 @@ def main(argv: list[str] | None = None) -> int:
             server.close()
     text = report(res, cyc)
     print(f"command: python benchmarks/classroom.py {' '.join(sys.argv[1:] if argv is None else argv)}")
+    where = "in this process" if args.inprocess else "patchviz serve"
+    print(f"server: {where}, processes {args.processes}, front {args.front}")
     print(text)
     if args.json:
         res = {k: v for k, v in res.items() if k != "students"}

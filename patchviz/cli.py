@@ -5,9 +5,10 @@
 table with units, or one JSON object with ``--json``. Bad input exits with status 2 and one line
 on stderr.
 
-``patchviz serve [--host 127.0.0.1] [--port 8080] [--preset SCENARIO]`` starts the browser
-explorer (:mod:`patchviz.explorer`); ``patchviz`` without arguments is ``patchviz serve`` on the
-embedded default scenario.
+``patchviz serve [--host 127.0.0.1] [--port 8080] [--preset SCENARIO] [--processes auto|N]``
+starts the browser explorer (:mod:`patchviz.explorer`; with N > 1 processes behind one address,
+:mod:`patchviz.app.pool`); ``patchviz`` without arguments is ``patchviz serve`` on the embedded
+default scenario.
 
 ``patchviz export SCENARIO --out DIR [--formats png,svg,glb,csv,json,toml,html] [--zip]`` writes
 what the explorer's export control writes, without a browser (the 3D view drawn with
@@ -53,17 +54,21 @@ def _port(text: str) -> int:
     return p
 
 
-def _processes(text: str) -> int:
+def _processes(text: str) -> int | str:
     from .app.pool import MAX_PROCESSES
 
+    if text.strip().lower() == "auto":
+        return "auto"
     try:
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"--processes {text!r} is not an integer; valid range: 1..{MAX_PROCESSES}"
+            f"--processes {text!r} is not an integer or 'auto'; valid range: auto or 1..{MAX_PROCESSES}"
         ) from None
     if not 1 <= n <= MAX_PROCESSES:
-        raise argparse.ArgumentTypeError(f"--processes {n} is out of range; valid range: 1..{MAX_PROCESSES}")
+        raise argparse.ArgumentTypeError(
+            f"--processes {n} is out of range; valid range: auto or 1..{MAX_PROCESSES}"
+        )
     return n
 
 
@@ -98,10 +103,19 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--processes",
         type=_processes,
-        default=1,
-        help="explorer processes behind the address (default 1; a class: about one per core, "
-        "each new tab goes to the next one, ports PORT+1 .. PORT+N)",
+        default="auto",
+        help="explorer processes behind the address (default auto: 1 on loopback, one per core up to "
+        "8 when --host exposes it to a network; the processes listen on loopback, each new tab goes "
+        "to the least busy one)",
     )
+    s.add_argument(
+        "--front",
+        choices=("auto", "shared", "proxy"),
+        default="auto",
+        help="with several processes: how they share the address (auto: shared on Linux, where the "
+        "kernel hands each connection to a process; proxy: a front passes connections through)",
+    )
+    s.add_argument("--shared-port", action="store_true", help=argparse.SUPPRESS)  # a pool's process
     s.set_defaults(func=_cmd_serve)
 
     e = sub.add_parser(
@@ -366,11 +380,14 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     except ValueError as e:
         return _fail(e)
     try:
-        if args.processes > 1:
-            from .app.pool import serve_pool
+        from .app.pool import auto_processes, serve_pool
 
-            return serve_pool(args.preset, host=args.host, port=args.port, processes=args.processes)
-        return int(_explorer().serve(scn, host=args.host, port=args.port) or 0)
+        n = auto_processes(args.host) if args.processes == "auto" else int(args.processes)
+        if n > 1:
+            front = getattr(args, "front", "auto")
+            return serve_pool(args.preset, host=args.host, port=args.port, processes=n, front=front)
+        extra = {"shared_port": True} if getattr(args, "shared_port", False) else {}
+        return int(_explorer().serve(scn, host=args.host, port=args.port, **extra) or 0)
     except OSError as e:  # e.g. the address is not available
         return _fail(f"cannot serve on {args.host}:{args.port}: {e}")
 
@@ -475,7 +492,9 @@ def _cmd_figures(args: argparse.Namespace) -> int:
 
 
 def _cmd_default() -> int:
-    return _cmd_serve(argparse.Namespace(host="127.0.0.1", port=8080, preset="default", processes=1))
+    return _cmd_serve(
+        argparse.Namespace(host="127.0.0.1", port=8080, preset="default", processes=1, front="auto")
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -208,6 +208,8 @@ def test_no_arguments_serves_the_default_scenario(capsys, monkeypatch):
         "0.0.0.0",
         "--preset",
         "presets/default.toml" if Path("presets/default.toml").exists() else "default",
+        "--processes",
+        "1",  # exposed, "auto" would start one process per core (tests/test_pool.py)
     )
     assert rc == 0 and calls[-1][1:] == ("0.0.0.0", 8123)
 

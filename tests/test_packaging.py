@@ -23,6 +23,7 @@ DIST = {
     "viser": "viser",
     "trimesh": "trimesh",
     "matplotlib": "matplotlib",
+    "websockets": "websockets",
     "mpl_toolkits": "matplotlib",  # mplot3d ships with matplotlib
     "tomli": "tomli",
 }

@@ -15,15 +15,18 @@ upload control and are at most MAX_UPLOAD_BYTES. At most ``max_clients`` tabs ge
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import gc
 import logging
 import math
 import numbers
+import socket
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -248,8 +251,39 @@ def exposure_warning(host: str) -> str | None:
     )
 
 
+SHARED_PORT_SUPPORTED = sys.platform.startswith("linux") and hasattr(socket, "SO_REUSEPORT")
+_SHARE_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _listen_shared() -> Iterator[None]:
+    """While a viser server binds inside this block, its listening socket gets SO_REUSEPORT:
+    several explorer processes then listen on one address and the kernel (Linux) hands each
+    new connection to one of them. viser binds through ``websockets.asyncio.server.serve``,
+    whose extra keywords go to ``loop.create_server`` (``reuse_port``)."""
+    import websockets.asyncio.server as ws_server
+
+    original = ws_server.serve
+
+    def serve(*args: Any, **kwargs: Any) -> Any:
+        kwargs.setdefault("reuse_port", True)
+        return original(*args, **kwargs)
+
+    with _SHARE_LOCK:
+        ws_server.serve = serve  # type: ignore[misc, assignment]
+        try:
+            yield
+        finally:
+            ws_server.serve = original  # type: ignore[misc]
+
+
 class ExplorerServer:
-    """A running explorer. ``port=0`` picks a free port (see :attr:`port`)."""
+    """A running explorer. ``port=0`` picks a free port (see :attr:`port`).
+
+    ``shared_port=True`` (Linux; ``patchviz serve --processes N``): listen on ``host:port``
+    together with other explorer processes (SO_REUSEPORT; the kernel spreads the connections);
+    raises OSError when that exact port cannot be had.
+    """
 
     def __init__(
         self,
@@ -258,9 +292,14 @@ class ExplorerServer:
         port: int = 8080,
         preset_dirs: tuple[Path, ...] = (),
         max_clients: int = MAX_CLIENTS,
+        shared_port: bool = False,
     ):
         if isinstance(max_clients, bool) or not isinstance(max_clients, int) or max_clients < 1:
             raise ValueError(f"max_clients = {max_clients!r} is out of range; valid range: integer >= 1")
+        if shared_port and not SHARED_PORT_SUPPORTED:
+            raise ValueError("shared_port = True is not supported here; valid: Linux (SO_REUSEPORT)")
+        if shared_port and not 1 <= port <= 65535:
+            raise ValueError(f"port = {port!r} is out of range with shared_port; valid range: 1-65535")
         self.scenario = scenario if scenario is not None else default_scenario()
         self.max_clients = max_clients
         # renders hold the GIL for milliseconds; a short switch interval lets viser's event loop
@@ -268,7 +307,11 @@ class ExplorerServer:
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         _warm_up()
         self.preset_dirs = tuple(Path(p) for p in preset_dirs)
-        self.server = viser.ViserServer(host=host, port=port, label="patchviz", verbose=False)
+        with _listen_shared() if shared_port else contextlib.nullcontext():
+            self.server = viser.ViserServer(host=host, port=port, label="patchviz", verbose=False)
+        if shared_port and self.port != port:  # viser moved on to the next free port
+            self.server.stop()
+            raise OSError(f"cannot listen on {host}:{port} together with the other explorer processes")
         self.server.scene.set_up_direction("+z")
         self.server.gui.configure_theme(control_width="large", show_logo=False)
         self._lock = threading.Lock()
@@ -343,9 +386,10 @@ def serve(
     host: str = "127.0.0.1",
     port: int = 8080,
     max_clients: int = MAX_CLIENTS,
+    shared_port: bool = False,
 ) -> int:
     """Run the explorer until Ctrl-C; prints the URL. Returns the exit status."""
-    app = ExplorerServer(scenario, host=host, port=port, max_clients=max_clients)
+    app = ExplorerServer(scenario, host=host, port=port, max_clients=max_clients, shared_port=shared_port)
     warning = exposure_warning(host)
     if warning is None:
         shown = "localhost"

@@ -127,7 +127,10 @@ class ClientSession:
         self.scenario = scenario
         self.display = DisplayOptions()
         self._lock = threading.RLock()
-        self._syncing = False
+        # Controls set by the code run their callbacks at once, in the setting thread: a
+        # per-thread depth tells those apart, so that a student's input handled on another
+        # thread meanwhile is never taken for one (and dropped).
+        self._sync_local = threading.local()
         self._serial = 0
         self._closed = False
         self._last_plot_time = 0.0
@@ -425,15 +428,18 @@ class ClientSession:
             surface_opacity=float(h["opacity"].value),
         )
 
-    def _sync_controls(self) -> None:
-        """Set every control from the current state (callbacks are ignored meanwhile)."""
+    def _sync_controls(self, since: float | None = None) -> None:
+        """Set every control from the current state (callbacks are ignored meanwhile). With
+        ``since`` (a ``time.time()``), a control the student changed after that moment keeps the
+        student's value: its own callback, queued behind this one, applies it."""
         h, scn = self.h, self.scenario
-        self._syncing = True
+        self._sync_local.since = since
+        self._sync_local.depth = getattr(self._sync_local, "depth", 0) + 1
         try:
             s, t = scn.slip, scn.tyre
             vals = dict(s.values)
-            h["definition"].value = DEFINITION_LABELS[s.definition]
-            h["theory"].value = THEORY_LABELS.get(scn.solve.theory, THEORY_LABELS["classic"])
+            self._put(h["definition"], DEFINITION_LABELS[s.definition])
+            self._put(h["theory"], THEORY_LABELS.get(scn.solve.theory, THEORY_LABELS["classic"]))
             if s.phi != 0.0:
                 self._chi_gamma = s.phi_gamma / s.phi
             elif s.phi_gamma == 0.0:
@@ -456,26 +462,27 @@ class ClientSession:
                     v = conv.get(key, 0.0)
                 self._set_clamped(h[key], v)
             self._set_clamped(h["mu"], t.mu if math.isfinite(t.mu) else 1.0)
-            h["mu_inf"].value = not math.isfinite(t.mu)
+            self._put(h["mu_inf"], not math.isfinite(t.mu))
             self._set_clamped(h["Fz"], t.Fz)
-            h["shape"].value = t.shape
-            h["thin"].value = t.thin
+            self._put(h["shape"], t.shape)
+            self._put(h["thin"], t.thin)
             self._set_clamped(h["a"], t.a)
             self._set_clamped(h["b"], t.b)
             spec = scn.tyre_spec
             if "k" in spec:
-                h["stiff_mode"].value = STIFFNESS_LABELS[1]
+                self._put(h["stiff_mode"], STIFFNESS_LABELS[1])
             elif "C_sigma" in spec:
-                h["stiff_mode"].value = STIFFNESS_LABELS[0]
-            h["C_sigma"].value = float(t.C_sigma_x)
-            h["k"].value = float(t.kx)
+                self._put(h["stiff_mode"], STIFFNESS_LABELS[0])
+            self._put(h["C_sigma"], float(t.C_sigma_x))
+            self._put(h["k"], float(t.kx))
             self._set_clamped(h["aniso"], t.ky / t.kx)
-            h["compliant"].value = not t.rigid_carcass
+            self._put(h["compliant"], not t.rigid_carcass)
             if not t.rigid_carcass:
-                h["Cx"].value, h["Cy"].value = float(t.Cx), float(t.Cy)
-            h["Rr"].value = float(t.Rr)
+                self._put(h["Cx"], float(t.Cx))
+                self._put(h["Cy"], float(t.Cy))
+            self._put(h["Rr"], float(t.Rr))
             self._set_clamped(h["eps_gamma"], t.eps_gamma)
-            h["method"].value = METHOD_LABELS.get(scn.solve.method, "auto")
+            self._put(h["method"], METHOD_LABELS.get(scn.solve.method, "auto"))
             self._set_clamped(h["n_xi"], scn.solve.grid[0])
             self._set_clamped(h["n_eta"], scn.solve.grid[1])
             self._update_visibility()
@@ -483,27 +490,40 @@ class ClientSession:
             if hasattr(self, "_note"):
                 self._note.content = self._note_md()
         finally:
-            self._syncing = False
+            self._sync_local.depth -= 1
+            self._sync_local.since = None
+
+    @property
+    def _syncing(self) -> bool:
+        """True while this thread sets controls from the code (their callbacks are ignored)."""
+        return getattr(self._sync_local, "depth", 0) > 0
 
     @contextlib.contextmanager
     def syncing(self):  # noqa: ANN201 - a context manager
-        """Set controls from the code: their callbacks are ignored meanwhile."""
-        prev = self._syncing
-        self._syncing = True
+        """Set controls from the code: their callbacks, which run in this thread, are ignored.
+        Input from the browser handled meanwhile on other threads is not."""
+        self._sync_local.depth = getattr(self._sync_local, "depth", 0) + 1
         try:
             yield
         finally:
-            self._syncing = prev
+            self._sync_local.depth -= 1
 
-    @staticmethod
-    def _set_clamped(handle: Any, value: float) -> None:
+    def _put(self, handle: Any, value: Any) -> None:
+        """``handle.value = value``, unless the student changed the control after the state
+        being shown was read (see :meth:`_sync_controls`)."""
+        since = getattr(self._sync_local, "since", None)
+        if since is not None and handle.update_timestamp > since and handle.value != value:
+            return
+        handle.value = value
+
+    def _set_clamped(self, handle: Any, value: float) -> None:
         lo, hi = getattr(handle, "min", None), getattr(handle, "max", None)
         v = float(value)
         if lo is not None and hi is not None:
             v = min(max(v, lo), hi)
         if isinstance(handle.value, int) and not isinstance(handle.value, bool):
             v = int(round(v))
-        handle.value = v
+        self._put(handle, v)
 
     def _update_visibility(self) -> None:
         h = self.h
@@ -529,6 +549,7 @@ class ClientSession:
 
     def _on_control(self, name: str, interactive: bool) -> None:
         with self._lock:
+            read_at = time.time()  # the controls are read now (viser stamps updates with time.time)
             try:
                 if name in ("quantity", "show_bound", "show_pressure", "show_bristles", "magnification",
                             "show_edges", "show_vectors", "opacity", "show_trajectories", "show_domains",
@@ -542,11 +563,11 @@ class ClientSession:
                     exact.check_admissible(scn.tyre, scn.slip.phi_gamma)
             except ValueError as exc:
                 self._notify_error("Invalid input", exc)
-                self._sync_controls()  # the last valid state stays on screen
+                self._sync_controls(since=read_at)  # the last valid state stays on screen
                 return
             self.scenario = scn
             if name in ("definition", "stiff_mode", "mu_inf", "shape", "thin", "theory"):
-                self._sync_controls()
+                self._sync_controls(since=read_at)
             self._submit(interactive)
 
     def _on_preset(self, event: viser.GuiEvent) -> None:
@@ -577,19 +598,15 @@ class ClientSession:
             self._notify_error("Preset not saved", exc)
             return
         self._presets = list_presets(self.app.preset_dirs)
-        self._syncing = True
-        try:
+        with self.syncing():
             self.h["preset"].options = tuple(p.label for p in self._presets)
-        finally:
-            self._syncing = False
         self.client.add_notification("Preset saved", str(path), color="green", auto_close_seconds=5.0)
 
     def _on_reset(self, event: viser.GuiEvent) -> None:
         with self._lock:
             self.scenario = self.initial
             self.display = DisplayOptions()
-            self._syncing = True
-            try:
+            with self.syncing():
                 h = self.h
                 h["quantity"].value = QUANTITY_LABELS["qt"]
                 h["show_bound"].value, h["show_pressure"].value, h["show_bristles"].value = True, False, True
@@ -597,8 +614,6 @@ class ClientSession:
                 for k in ("show_trajectories", "show_domains", "show_wheel"):
                     h[k].value = True
                 h["magnification"].value, h["opacity"].value = 0.0, 1.0
-            finally:
-                self._syncing = False
             self._sync_controls()
             self._set_camera()
             self._submit(False)
