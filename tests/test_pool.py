@@ -243,3 +243,12 @@ def test_a_shared_port_taken_by_another_program_is_an_error(tmp_path, monkeypatc
         s.listen()
         with pytest.raises(OSError, match=r"cannot listen on 127\.0\.0\.1:\d+ together with"):
             ExplorerServer(port=s.getsockname()[1], shared_port=True)
+
+
+@pytest.mark.parametrize("host", ["127.0.0.1", "localhost", "0.0.0.0", "::", "", "192.168.1.5", "fe80::1"])
+def test_the_port_is_read_from_the_address_line_for_every_host(host) -> None:
+    from patchviz.app.server import address_line
+
+    for extra in ("Ctrl-C to stop", "2 processes; Ctrl-C to stop"):
+        m = pool_mod.PORT_RE.search(address_line(host, 8095, extra) + "\n")
+        assert m and int(m.group(1)) == 8095, address_line(host, 8095, extra)

@@ -35,7 +35,7 @@ import threading
 import time
 from typing import Any
 
-PORT_RE = re.compile(r"patchviz explorer: http://\S+:(\d+)")
+PORT_RE = re.compile(r"patchviz explorer: http://.*:(\d+)  \(")  # server.address_line
 MAX_PROCESSES = 64
 AUTO_MAX = 8  # processes chosen by "auto" at most (each needs about 200 MB)
 MAX_CONNECTIONS = 2048  # open connections through the front at most (file descriptors)
@@ -346,7 +346,7 @@ class ServerPool:
 
 def serve_pool(preset: str, host: str, port: int, processes: int, front: str = "auto") -> int:
     """Run a :class:`ServerPool` until Ctrl-C; prints the address and the processes."""
-    from .server import exposure_warning
+    from .server import address_line, exposure_warning
 
     def on_term(signum: int, frame: Any) -> None:  # `kill` stops the processes as Ctrl-C does
         raise KeyboardInterrupt
@@ -354,14 +354,7 @@ def serve_pool(preset: str, host: str, port: int, processes: int, front: str = "
     signal.signal(signal.SIGTERM, on_term)
     pool = ServerPool(preset, host=host, port=port, processes=processes, front=front)
     warning = exposure_warning(host)
-    shown = (
-        "localhost"
-        if warning is None
-        else ("<this machine's address>" if host in ("", "0.0.0.0", "::") else host)
-    )
-    print(
-        f"patchviz explorer: http://{shown}:{pool.port}  ({processes} processes; Ctrl-C to stop)", flush=True
-    )
+    print(address_line(host, pool.port, f"{processes} processes; Ctrl-C to stop"), flush=True)
     for i, (pid, p) in enumerate(zip(pool.pids(), pool.ports)):
         where = "the same port (shared)" if pool.front == "shared" else f"loopback port {p}"
         print(f"  process {i + 1}: pid {pid}, {where}", flush=True)

@@ -277,6 +277,18 @@ def _listen_shared() -> Iterator[None]:
             ws_server.serve = original  # type: ignore[misc]
 
 
+def address_line(host: str, port: int, extra: str = "Ctrl-C to stop") -> str:
+    """The line ``patchviz serve`` prints first: the address to open (``serve --processes N``
+    reads the port of each of its processes from it, :data:`patchviz.app.pool.PORT_RE`)."""
+    if exposure_warning(host) is None:
+        shown = "localhost"
+    else:
+        shown = "<this machine's address>" if host in ("", "0.0.0.0", "::") else host
+        if ":" in shown and not shown.startswith("["):
+            shown = f"[{shown}]"  # an IPv6 address in a URL
+    return f"patchviz explorer: http://{shown}:{port}  ({extra})"
+
+
 class ExplorerServer:
     """A running explorer. ``port=0`` picks a free port (see :attr:`port`).
 
@@ -391,11 +403,7 @@ def serve(
     """Run the explorer until Ctrl-C; prints the URL. Returns the exit status."""
     app = ExplorerServer(scenario, host=host, port=port, max_clients=max_clients, shared_port=shared_port)
     warning = exposure_warning(host)
-    if warning is None:
-        shown = "localhost"
-    else:
-        shown = "<this machine's address>" if host in ("", "0.0.0.0", "::") else host
-    print(f"patchviz explorer: http://{shown}:{app.port}  (Ctrl-C to stop)", flush=True)
+    print(address_line(host, app.port), flush=True)
     if warning is not None:
         print(warning, file=sys.stderr, flush=True)
     try:
