@@ -68,6 +68,12 @@ def _free_port(host: str = CHILD_HOST) -> int:
         return int(sock.getsockname()[1])
 
 
+def _port_tries(port: int) -> list[int]:
+    """The ports tried in turn: ``port`` and, while they are busy, the next ones (as a single
+    explorer does; the printed address says which); port 0: one free port."""
+    return [0] if port == 0 else list(range(port, min(port + PORT_TRIES, 65536)))
+
+
 def _family(host: str) -> socket.AddressFamily:
     return socket.AF_INET6 if ":" in host else socket.AF_INET
 
@@ -87,7 +93,7 @@ def _reserve_shared_port(host: str, port: int) -> socket.socket:
     """A socket bound (not listening) with SO_REUSEPORT on host:port, or on the next free port
     when that one is busy (port 0: a free one). Only sockets of this user with SO_REUSEPORT can
     join it: the explorer processes."""
-    tries = [0] if port == 0 else list(range(port, min(port + PORT_TRIES, 65536)))
+    tries = _port_tries(port)
     last: OSError | None = None
     for p in tries:
         if p and _someone_listens(host, p):
@@ -109,7 +115,8 @@ def _reserve_shared_port(host: str, port: int) -> socket.socket:
 
 
 class ServerPool:
-    """N ``patchviz serve`` child processes on loopback and the TCP front on ``host:port``.
+    """N ``patchviz serve`` child processes behind ``host:port``: all listening on it
+    (``front="shared"``) or on loopback behind the TCP front on it (``front="proxy"``).
 
     ``preset`` is passed to the children as given (a preset name or a scenario file).
     ``port = 0`` picks a free port for the front (tests). Raises OSError or RuntimeError when a
@@ -232,8 +239,7 @@ class ServerPool:
             loop = asyncio.new_event_loop()
             self._loop = loop
             asyncio.set_event_loop(loop)
-            # a busy port: the next free one is used (as a single explorer does); read the address
-            tries = [port] if port == 0 else range(port, min(port + PORT_TRIES, 65536))
+            tries = _port_tries(port)
             for p in tries:
                 try:
                     self._server = loop.run_until_complete(
