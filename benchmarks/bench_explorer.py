@@ -149,7 +149,8 @@ class RenderProbe:
         session._write_legend = timer("legend", session._write_legend)
         session._readout_html = timer("readout", session._readout_html)
         scene = session.client.scene
-        scene.add_mesh_trimesh = timer("glb_meshes", scene.add_mesh_trimesh)
+        scene.add_mesh_trimesh = timer("glb_meshes", scene.add_mesh_trimesh)  # before the scene writer
+        scene.add_glb = timer("glb_meshes", scene.add_glb)
         for name in ("add_mesh_simple", "add_line_segments", "add_label"):
             setattr(scene, name, timer("other_nodes", getattr(scene, name)))
         session.client.flush = timer("flush", session.client.flush)

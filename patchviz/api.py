@@ -20,13 +20,12 @@ from .core import closed, exact, slips
 from .core.grid import make_grid
 from .core.result import SteadyResult
 from .core.steady import solve_numerical
-from .scenario import THEORIES, Scenario, load_scenario
+from .scenario import ALL_SLIP_KEYS, METHODS, SLIP_KEYS, THEORIES, Scenario, load_scenario, slip_in_definition
 
-METHODS = ("auto", "closed_form", "numerical")
-THEORETICAL_KEYS = ("sigma_x", "sigma_y", "phi", "phi_gamma", "phi_psi")
-PRACTICAL_KEYS = ("kappa_x", "kappa_y", "alpha", "alpha_deg", "phi", "phi_gamma", "phi_psi")
-GEOMETRICAL_KEYS = ("kappa_x", "alpha", "alpha_deg", "gamma", "gamma_deg", "phi_psi")
-SWEEP_KEYS = tuple(dict.fromkeys(THEORETICAL_KEYS + PRACTICAL_KEYS + GEOMETRICAL_KEYS))
+THEORETICAL_KEYS = SLIP_KEYS["theoretical"]
+PRACTICAL_KEYS = SLIP_KEYS["practical"]
+GEOMETRICAL_KEYS = SLIP_KEYS["geometrical"]
+SWEEP_KEYS = ALL_SLIP_KEYS
 
 
 def _coerce(scenario: Scenario | str | os.PathLike | Mapping) -> Scenario:
@@ -138,33 +137,14 @@ def _theoretical_batch(scn: Scenario, overrides: dict[str, np.ndarray]) -> tuple
         definition = "geometrical"
     elif keys & {"kappa_x", "kappa_y", "alpha", "alpha_deg"} and definition == "theoretical":
         definition = "practical"
-    allowed = {"theoretical": THEORETICAL_KEYS, "practical": PRACTICAL_KEYS, "geometrical": GEOMETRICAL_KEYS}[
-        definition
-    ]
+    allowed = SLIP_KEYS[definition]
     for k in keys:
         if k not in allowed:
             raise ValueError(
                 f"sweep key {k!r} does not belong to {definition} slips; valid keys: {', '.join(allowed)}"
             )
     t = scn.tyre
-    if definition == "theoretical" and spec.definition != "theoretical":
-        base = {
-            "sigma_x": spec.sigma_x,
-            "sigma_y": spec.sigma_y,
-            "phi_gamma": spec.phi_gamma,
-            "phi_psi": spec.phi_psi,
-        }
-    elif definition == spec.definition:
-        base = dict(spec.values)
-    else:  # theoretical scenario swept in practical or geometrical slips
-        kx, ky = slips.theoretical_to_practical(spec.sigma_x, spec.sigma_y)
-        if definition == "practical":
-            base = {"kappa_x": kx, "kappa_y": ky, "phi_gamma": spec.phi_gamma, "phi_psi": spec.phi_psi}
-        else:
-            kxg, al, ga, pp = slips.theoretical_to_geometrical(
-                spec.sigma_x, spec.sigma_y, spec.phi_gamma, spec.phi_psi, t.Rr, t.eps_gamma
-            )
-            base = {"kappa_x": kxg, "alpha": al, "gamma": ga, "phi_psi": pp}
+    base = dict(spec.values) if definition == spec.definition else slip_in_definition(spec, definition, t)
     v = {k: np.asarray(val, dtype=float) for k, val in base.items()}
     for k, arr in overrides.items():
         if k.endswith("_deg"):
@@ -338,6 +318,46 @@ class TransientRun:
     s: np.ndarray
     models: dict[str, dict[str, np.ndarray]]
     full: Any = None
+
+    def snapshot(self, s: float) -> SteadyResult:
+        """The full contact patch at travelled distance ``s`` (m, clamped to the run) as a result
+        the scene builder, the readout and the exports draw: the fields and edges stored nearest
+        ``s``, the forces and the adhesion share interpolated at ``s``. For the exact theory
+        (Sect. 5.1.2) it carries the spins ϕγ, ϕψ and the slips at ``s``, so the trajectories
+        about the cambering centre (5.10) are drawn. The one snapshot of a run: the live
+        timeline, the offline playback and every export use it. ValueError without the full
+        contact patch model."""
+        full = self.full
+        if full is None:
+            raise ValueError(
+                "the transient run has no full contact patch model; its fields are not available "
+                '(valid: a run with models = ["full_contact_patch", ...])'
+            )
+        p = self.scenario.tyre
+        fs = np.asarray(full.s, dtype=float)
+        s = min(max(float(s), float(fs[0])), float(fs[-1]))
+
+        def at(values: Any) -> np.ndarray:
+            return np.asarray(float(np.interp(s, fs, np.asarray(values, dtype=float))))
+
+        common = dict(
+            params=p, Fx=at(full.Fx), Fy=at(full.Fy), Mz=at(full.Mz),
+            adhesion_fraction=at(full.adhesion_fraction), method="transient",
+            equations=tuple(full.equations), grid=full.grid, fields=full.fields_at(s),
+            edges=tuple(full.edges_at(s)),
+        )  # fmt: skip
+        if getattr(full, "theory", "classic") == "exact":
+            sig = np.asarray(full.sigma, dtype=float)
+            pg, pp = at(full.phi_gamma), at(full.phi_psi)
+            return SteadyResult(
+                sigma_x=at(sig[:, 0]), sigma_y=at(sig[:, 1]), phi=np.asarray(float(pg) + float(pp)),
+                model="exact_transient", theory="exact", phi_gamma=pg, phi_psi=pp, **common,
+            )  # fmt: skip
+        sp = self.scenario.slip
+        return SteadyResult(
+            sigma_x=np.asarray(sp.sigma_x), sigma_y=np.asarray(sp.sigma_y), phi=np.asarray(sp.phi),
+            model="full_contact_patch", **common,
+        )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
         tr = self.scenario.transient

@@ -475,6 +475,32 @@ class SlipSpec:
         return {"definition": self.definition, **self.values}
 
 
+def slip_in_definition(
+    slip: SlipSpec, definition: str, tyre: TyreParams, gamma_max_deg: float | None = None
+) -> dict[str, float]:
+    """The operating point of ``slip`` expressed in another slip ``definition`` (a [slip] table
+    without ``definition``): theoretical (σx, σy, ϕ or ϕγ, ϕψ), practical (κx, κy, ϕ or ϕγ, ϕψ)
+    by (1.9), or geometrical (κx, α, γ, ϕψ) by (1.9), (1.12) with the tyre's Rr and εγ. The spin
+    is ϕ alone when it is pure turn spin, else ϕγ and ϕψ (1.7). With ``gamma_max_deg`` (the
+    explorer's camber slider) σx is kept below 0.95 and the camber spin within that camber, the
+    remainder going to ϕψ, so that every slip has a geometrical equivalent."""
+    _choice("definition", definition, DEFINITIONS)
+    s = slip
+    spin = {"phi": s.phi} if s.phi_gamma == 0.0 else {"phi_gamma": s.phi_gamma, "phi_psi": s.phi_psi}
+    if definition == "theoretical":
+        return {"sigma_x": s.sigma_x, "sigma_y": s.sigma_y, **spin}
+    sx = min(s.sigma_x, 0.95) if gamma_max_deg is not None else s.sigma_x
+    kx, ky = (float(x) for x in slips.theoretical_to_practical(sx, s.sigma_y))  # (1.9)
+    if definition == "practical":
+        return {"kappa_x": kx, "kappa_y": ky, **spin}
+    pg = s.phi_gamma
+    if gamma_max_deg is not None:
+        limit = (1.0 - tyre.eps_gamma) / tyre.Rr * math.sin(math.radians(gamma_max_deg))
+        pg = max(-limit, min(limit, pg))
+    gamma = float(slips.camber_from_spin(pg, tyre.Rr, tyre.eps_gamma))  # (1.12b)
+    return {"kappa_x": kx, "alpha": math.atan(ky), "gamma": gamma, "phi_psi": s.phi - pg}  # (1.12a)
+
+
 # ---------------------------------------------------------------------------------------------
 # [solve]
 @dataclass(frozen=True)
@@ -759,13 +785,63 @@ class Scenario:
             _apply(d, self, section, key, value)
         return scenario_from_dict(d)
 
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with whole sections replaced, validating only what changes (the explorer's
+        per-frame path: no dict round trip, no re-validation of unchanged sections).
+
+        ``tyre``: a [tyre] table (validated as in a file; its stiffness form is kept) or a
+        :class:`~patchviz.core.params.TyreParams`; ``slip``: a [slip] table or a
+        :class:`SlipSpec`; ``solve``: a :class:`SolveOptions` (validated on construction) or a
+        [solve] table; ``meta``: a [meta] table; ``transient``: a :class:`TransientSpec` or None.
+        The slip is resolved again when it or the tyre's Rr, εγ change, the [transient] section
+        when the tyre or the slip change. Raises ValueError naming the key, like a file would.
+        """
+        bad = [k for k in changes if k not in ("meta", "tyre", "slip", "solve", "transient")]
+        if bad:
+            raise ValueError(f"{bad[0]} is not a section; valid: meta, tyre, slip, solve, transient")
+        new = object.__new__(Scenario)
+        f = {k: getattr(self, k) for k in ("meta", "tyre", "slip", "solve", "schema_version", "tyre_spec",
+                                            "transient")}  # fmt: skip
+        if "meta" in changes:
+            f["meta"] = _meta_from_table(changes["meta"])
+        tyre_changed = "tyre" in changes
+        if tyre_changed:
+            t = changes["tyre"]
+            if isinstance(t, TyreParams):
+                f["tyre"], f["tyre_spec"] = t, _tyre_table_of(t)
+            else:
+                f["tyre"], f["tyre_spec"] = _tyre_from_table(t)
+        if "solve" in changes:
+            o = changes["solve"]
+            f["solve"] = o if isinstance(o, SolveOptions) else _solve_from_table(o)
+        old_t, new_t = self.tyre, f["tyre"]
+        rr_changed = tyre_changed and (old_t.Rr, old_t.eps_gamma) != (new_t.Rr, new_t.eps_gamma)
+        slip_changed = "slip" in changes
+        if slip_changed or rr_changed:
+            sl = changes.get("slip", self.slip)
+            table = sl.to_dict() if isinstance(sl, SlipSpec) else sl
+            f["slip"] = _slip_from_table(table, new_t.Rr, new_t.eps_gamma)
+        if "transient" in changes:
+            f["transient"] = changes["transient"]
+            if f["transient"] is not None and not isinstance(f["transient"], TransientSpec):
+                raise ValueError(f"transient = {_show(f['transient'])} is not a TransientSpec")
+        if f["transient"] is not None and (tyre_changed or slip_changed):
+            f["transient"] = _transient_from_table(
+                f["transient"].to_dict(), f["slip"], new_t.Rr, new_t.eps_gamma
+            )
+        for k, v in f.items():
+            object.__setattr__(new, k, v)
+        if f["transient"] is not None and f["transient"].input is not None and (tyre_changed or slip_changed):
+            new.transient_program()  # every row must resolve
+        return new
+
     def with_tyre(self, **changes: Any) -> Scenario:
         """A copy with [tyre] keys changed (same rules as :meth:`with_overrides`)."""
         return self.with_overrides([("tyre", k, v) for k, v in changes.items()])
 
     def with_solve(self, **changes: Any) -> Scenario:
-        """A copy with [solve] keys changed."""
-        return self.with_overrides([("solve", k, v) for k, v in changes.items()])
+        """A copy with [solve] keys changed (only the [solve] section is validated again)."""
+        return self.replace(solve={**self.solve.to_dict(), **changes})
 
     def with_meta(self, **changes: Any) -> Scenario:
         return self.with_overrides([("meta", k, v) for k, v in changes.items()])

@@ -149,6 +149,30 @@ def lateral_curves(
     )
 
 
+def longitudinal_families(
+    scenario: Scenario | str | os.PathLike | Mapping,
+    lateral: Sequence[float] = (0.0, 0.05, 0.1, 0.2),
+    definition: str = "theoretical",
+    n: int = 121,
+    long_max: float = 0.9,
+) -> tuple[CurveFamily, CurveFamily]:
+    """Fx and Mz against σx or κx at constant lateral slip, in one batched sweep: the
+    longitudinal curves (Fig. 3.2) and the Mz-σx plot of Figs. 5.3b, 5.4b."""
+    _check_def(definition)
+    scn = _scn(scenario)
+    lk, yk = _long_key(definition), _lat_key(definition)
+    xs = np.linspace(-long_max, long_max, n)
+    r = sweep(scn, **{yk: np.asarray(lateral, dtype=float), lk: xs})
+    fx = tuple(Curve(lk, "Fx", xs, r.Fx[i], {yk: float(v)}) for i, v in enumerate(lateral))
+    mz = tuple(Curve(lk, "Mz", xs, r.Mz[i], {yk: float(v)}) for i, v in enumerate(lateral))
+    return (
+        CurveFamily("Fx_longitudinal", "Longitudinal force against longitudinal slip", "Fig. 3.2", fx),
+        CurveFamily(
+            "Mz_longitudinal", "Self-aligning moment against longitudinal slip", "Figs. 5.3b, 5.4b", mz
+        ),
+    )
+
+
 def longitudinal_curves(
     scenario: Scenario | str | os.PathLike | Mapping,
     lateral: Sequence[float] = (0.0, 0.05, 0.1, 0.2),
@@ -156,14 +180,9 @@ def longitudinal_curves(
     n: int = 121,
     long_max: float = 0.9,
 ) -> CurveFamily:
-    """Fx against σx or κx at constant lateral slip."""
-    _check_def(definition)
-    scn = _scn(scenario)
-    lk, yk = _long_key(definition), _lat_key(definition)
-    xs = np.linspace(-long_max, long_max, n)
-    r = sweep(scn, **{yk: np.asarray(lateral, dtype=float), lk: xs})
-    curves = tuple(Curve(lk, "Fx", xs, r.Fx[i], {yk: float(v)}) for i, v in enumerate(lateral))
-    return CurveFamily("Fx_longitudinal", "Longitudinal force against longitudinal slip", "Fig. 3.2", curves)
+    """Fx against σx or κx at constant lateral slip (the first family of
+    :func:`longitudinal_families`)."""
+    return longitudinal_families(scenario, lateral, definition, n, long_max)[0]
 
 
 def spin_curves(

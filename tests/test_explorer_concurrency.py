@@ -51,15 +51,15 @@ def test_a_change_during_a_slow_resync_is_kept(app, monkeypatch):
     c, session, _ = connect_session(app, TIMEOUT)
     try:
         inside = threading.Event()
-        original = session._update_visibility
+        original = session.widgets.update_visibility
 
-        def slow() -> None:
-            if session._syncing and not inside.is_set():
+        def slow(state) -> None:
+            if session.in_sync and not inside.is_set():
                 inside.set()
                 time.sleep(0.5)  # the Theory update arrives now
-            original()
+            original(state)
 
-        monkeypatch.setattr(session, "_update_visibility", slow)
+        monkeypatch.setattr(session.widgets, "update_visibility", slow)
         c.set_gui_value(control(c, "Shape").uuid, "elliptical")
         assert inside.wait(TIMEOUT)
         c.set_gui_value(control(c, "Theory").uuid, EXACT)

@@ -119,7 +119,7 @@ def test_disconnect_frees_the_session(app):
     assert not app.sessions
     worker_thread.join(5.0)
     assert not worker_thread.is_alive()
-    assert session._nodes == {} and session._plots == {}
+    assert session.writer.names == () and session._plots == {}
 
 
 def test_bad_input_notifies_and_keeps_the_state(app):

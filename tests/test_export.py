@@ -22,6 +22,7 @@ import trimesh
 
 from patchviz.export import bundle, common, playback, tables
 from patchviz.export.bundle import export_files, headless_state, items_for_formats, scene_glb, zip_bytes
+from patchviz.export.scene_writer import mesh_glb
 from patchviz.export.view3d import merge_scenes
 from patchviz.scenario import load_scenario
 
@@ -277,9 +278,20 @@ def test_transient_html_plays_back_every_frame(transient):
     n = len(playback.frame_distances(transient.run))
     assert n > 10
     assert payload["durationSeconds"] == pytest.approx(n * playback.FRAME_DT)
-    msgs = zip(payload["messages"], _names(payload))
+    msgs = list(zip(payload["messages"], _names(payload)))
     surfaces = [t for (t, msg), name in msgs if name == "/patch/surface" and msg["type"] == "GlbMessage"]
-    assert np.allclose(surfaces, np.arange(n) * playback.FRAME_DT)  # a new surface per frame
+    removed = [t for (t, msg), name in msgs if name == "/patch/surface" and "Remove" in msg["type"]]
+    frame_t = np.arange(n) * playback.FRAME_DT
+    # a new surface for every frame whose surface changed (a frame like the one before keeps it)
+    scenes = [sc for _, _, sc in playback.frames(transient.run, transient.display)]
+    glbs = [
+        mesh_glb(m.vertices, m.faces, m.vertex_colors) for m in (sc.meshes["/patch/surface"] for sc in scenes)
+    ]
+    changed = [0] + [k for k in range(1, n) if glbs[k] != glbs[k - 1]]
+    assert len(changed) > 10
+    assert np.allclose(surfaces, frame_t[changed])
+    # the surface is only ever removed to be replaced in the same frame: no frame is without one
+    assert len(removed) == len(surfaces) - 1 and np.allclose(removed, surfaces[1:])
 
 
 def test_gif_has_frames_and_mp4_skips_without_ffmpeg(transient, monkeypatch):

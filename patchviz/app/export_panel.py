@@ -20,11 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
-from .. import api
 from ..export import bundle, playback
 from ..export.common import export_stem, png_bytes, write_to_export_dir
-from ..export.plots import relabel_transient, steady_plot_data
-from ..viz.plots import PlotData
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -109,15 +106,15 @@ class ExportPanel:
             s.client.add_notification("Nothing to export", "tick at least one item", color="yellow",
                                       auto_close_seconds=4.0)  # fmt: skip
             return False
-        with s._lock:
-            snap = {
-                "scenario": s.scenario,
-                "display": s.display,
-                "transient": s.transient.request(s.scenario) if s.transient.on else None,
-                "camera": (tuple(s.client.camera.position), tuple(s.client.camera.look_at)),
-                "size": (int(self.h["width"].value), int(self.h["height"].value)),
-                "items": items,
-            }
+        state, tr = s.current()
+        snap = {
+            "scenario": state.scenario,
+            "display": state.display,
+            "transient": tr,
+            "camera": (tuple(s.client.camera.position), tuple(s.client.camera.look_at)),
+            "size": (int(self.h["width"].value), int(self.h["height"].value)),
+            "items": items,
+        }
         self.h["export"].disabled = True
         self.progress.value = 0.0
         self.progress.visible = True
@@ -146,35 +143,13 @@ class ExportPanel:
         self.status.content = message
 
     def state(self, snap: dict[str, Any]) -> bundle.ExportState:
-        """The export state of a snapshot of the tab (solved on the full grid)."""
-        s = self.session
-        scn = snap["scenario"]
+        """The export state of a snapshot of the tab (solved on the full grid): exactly what the
+        tab shows, from the same view plan (a transient reuses the tab's run)."""
         tr = snap["transient"]
-        steady = api.solve(scn)
-        plots: dict[str, PlotData] = {}
-        notes: list[str] = []
         if tr is not None and tr.on:
-            tscn = tr.scenario
-            run, _ = s.transient.ensure_run(tscn)
-            a2 = 2.0 * tscn.tyre.a
-            result = playback.snapshot(run, tr.s_bar * a2) if run.full is not None else api.solve(tscn)
-            for key, (pd, _labels) in s.transient.plot_updates(run, tr.s_bar).items():
-                plots[f"transient_{key}"] = relabel_transient(pd, list(run.models))
-            plots.update(self._steady_plots(scn, steady, notes))
-            return bundle.ExportState(
-                tscn, snap["display"], result, plots, run, tr.s_bar, snap["camera"], notes
-            )
-        plots.update(self._steady_plots(scn, steady, notes))
-        return bundle.ExportState(scn, snap["display"], steady, plots, camera=snap["camera"], notes=notes)
-
-    def _steady_plots(self, scn: Any, result: Any, notes: list[str]) -> dict[str, PlotData]:
-        """The plots of the Explore tab, from the session's own plot builder (the same sweeps in
-        the export's builder when that fails, leaving out a family that cannot be swept)."""
-        try:
-            return dict(self.session._plot_data(scn, result, False))
-        except Exception:  # noqa: BLE001 - any failure of the live builder: use the export's own
-            log.info("session plot data failed; using the export's own", exc_info=True)
-            return steady_plot_data(scn, result, notes=notes)
+            run, _ = self.session.transient.ensure_run(tr.scenario)
+            return bundle.export_state(tr.scenario, snap["display"], snap["camera"], run, tr.s_bar)
+        return bundle.export_state(snap["scenario"], snap["display"], snap["camera"])
 
     def _view_png(self, snap: dict[str, Any], state: bundle.ExportState) -> bytes | None:
         w, h = snap["size"]
@@ -210,7 +185,7 @@ class ExportPanel:
             self.last_error = str(exc) or type(exc).__name__
             log.exception("export failed")
             if not self._closed:
-                s._notify_error("Export failed", exc)
+                s.notify_error("Export failed", exc)
                 self.status.content = f"export failed: {self.last_error}"
         finally:
             if not self._closed:

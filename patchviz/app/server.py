@@ -34,7 +34,8 @@ import viser
 import viser._messages as vmsg
 
 from ..scenario import MAX_FILE_BYTES, Scenario, default_scenario
-from .session import ClientSession
+from .session import ClientSession, warm_up
+from .worker import RenderGate
 
 log = logging.getLogger(__name__)
 
@@ -47,14 +48,6 @@ BURST = 200.0  # ... and in one burst
 SWITCH_INTERVAL = 0.001  # s, the interpreter's thread switch interval in a server process
 NOTIFY_INTERVAL = 2.0  # s between two "refused" notifications of one client
 RELEASE_EVERY = 20  # disconnects between two release_memory() calls (and when the last one leaves)
-
-
-def _warm_up() -> None:
-    """Load the compiled march once (from numba's cache) so the first client does not wait."""
-    from ..core import table_6_1
-    from ..core.steady import solve_numerical
-
-    solve_numerical(table_6_1(), 0.05, 0.1, 1.0, n_xi=4, n_eta=2, fields=True)
 
 
 def _is_real(v: Any) -> bool:
@@ -305,6 +298,7 @@ class ExplorerServer:
         preset_dirs: tuple[Path, ...] = (),
         max_clients: int = MAX_CLIENTS,
         shared_port: bool = False,
+        gate: RenderGate | None = None,
     ):
         if isinstance(max_clients, bool) or not isinstance(max_clients, int) or max_clients < 1:
             raise ValueError(f"max_clients = {max_clients!r} is out of range; valid range: integer >= 1")
@@ -317,8 +311,9 @@ class ExplorerServer:
         # renders hold the GIL for milliseconds; a short switch interval lets viser's event loop
         # (inputs in, frames out) in between instead of every 5 ms, the default
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
-        _warm_up()
+        self.warm_up_seconds = warm_up(self.scenario)
         self.preset_dirs = tuple(Path(p) for p in preset_dirs)
+        self.gate = gate if gate is not None else RenderGate()  # one render at a time in this process
         with _listen_shared() if shared_port else contextlib.nullcontext():
             self.server = viser.ViserServer(host=host, port=port, label="patchviz", verbose=False)
         if shared_port and self.port != port:  # viser moved on to the next free port

@@ -8,7 +8,6 @@ Only changing an input recomputes the run; stepping and scrubbing show stored re
 
 from __future__ import annotations
 
-import json
 import math
 import threading
 import time
@@ -19,10 +18,8 @@ import numpy as np
 import viser
 
 from .. import api
-from ..core.result import SteadyResult
 from ..scenario import Scenario, scenario_from_dict
-from ..sweeps import Curve, CurveFamily
-from ..viz.plots import MODEL_LABELS, make_plot_data
+from ..viz.plots import MODEL_LABELS
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -210,7 +207,7 @@ class TransientPanel:
     # ------------------------------------------------------------------ events
     def _changed(self, event: viser.GuiEvent) -> None:
         s = self.session
-        if s._syncing or s._closed:
+        if s.in_sync or s.closed:
             return
         self._update_visibility()
         length = float(self.h["length"].value)
@@ -222,15 +219,15 @@ class TransientPanel:
             if self.on:
                 self.transient_scenario(s.scenario)  # validate now: the user sees errors at once
         except ValueError as exc:
-            s._notify_error("Invalid transient input", exc)
+            s.notify_error("Invalid transient input", exc)
             return
-        s._submit(False)
+        s.submit(False)
 
     def _scrubbed(self, event: viser.GuiEvent) -> None:
         s = self.session
-        if s._syncing or s._closed or not self.on:
+        if s.in_sync or s.closed or not self.on:
             return
-        s._submit(False)
+        s.submit(False)
 
     def step(self, direction: int) -> None:
         """Move the timeline by one stored step of the full contact patch run (or 1/100 of 2a)."""
@@ -245,7 +242,7 @@ class TransientPanel:
         v = min(max(v, 0.0), float(self.h["s_bar"].max))
         with s.syncing():
             self.h["s_bar"].value = v
-        s._submit(False)
+        s.submit(False)
 
     def toggle_play(self) -> None:
         if not self.on:
@@ -264,7 +261,7 @@ class TransientPanel:
 
     def _play_loop(self) -> None:
         last = time.monotonic()
-        while self._playing and not self.session._closed:
+        while self._playing and not self.session.closed:
             time.sleep(PLAY_DT)
             if not self._playing:  # paused while asleep: leave the timeline where it is
                 break
@@ -284,84 +281,15 @@ class TransientPanel:
 
     # ------------------------------------------------------------------ rendering (worker thread)
     def ensure_run(self, scn: Scenario) -> tuple[Any, bool]:
-        """The run for ``scn`` (computed only when an input changed); True when it is new."""
-        key = json.dumps(scn.to_dict(), sort_keys=True, default=str)
+        """The run for ``scn`` (computed only when an input changed); True when it is new.
+        Called by the render worker and by an export (the lock guards the stored run)."""
         with self._lock:
-            if key == self._run_key and self._run is not None:
+            if self._run is not None and scn == self._run_key:
                 return self._run, False
         run = api.solve_transient(scn)
         with self._lock:
-            self._run, self._run_key = run, key
+            self._run, self._run_key = run, scn
         return run, True
-
-    def snapshot(self, run: Any, s_bar: float) -> SteadyResult | None:
-        """The full contact patch's state at s = s̄·2a as a result the scene builder draws; for the
-        exact theory (Sect. 5.1.2) with its spins ϕγ, ϕψ at s, so the trajectories are drawn."""
-        full = run.full
-        if full is None:
-            return None
-        p = run.scenario.tyre
-        s = min(max(s_bar * 2.0 * p.a, float(full.s[0])), float(full.s[-1]))
-        fields = full.fields_at(s)
-        edges = full.edges_at(s)
-        Fx, Fy, Mz = (float(np.interp(s, full.s, getattr(full, k))) for k in ("Fx", "Fy", "Mz"))
-        sp = run.scenario.slip
-        w = np.asarray(full.grid.weights) if hasattr(full.grid, "weights") else None
-        adh = np.asarray(fields.adhesion, dtype=float)
-        frac = float((adh * w).sum() / w.sum()) if w is not None and w.sum() > 0 else float(adh.mean())
-        if getattr(full, "theory", "classic") == "exact":
-            pg, pp = (float(np.interp(s, full.s, getattr(full, k))) for k in ("phi_gamma", "phi_psi"))
-            sx, sy = (float(np.interp(s, full.s, np.asarray(full.sigma)[:, j])) for j in range(2))
-            return SteadyResult(
-                params=p, sigma_x=np.asarray(sx), sigma_y=np.asarray(sy), phi=np.asarray(pg + pp),
-                Fx=np.asarray(Fx), Fy=np.asarray(Fy), Mz=np.asarray(Mz), adhesion_fraction=np.asarray(frac),
-                method="transient", model="exact_transient", equations=tuple(full.equations),
-                grid=full.grid, fields=fields, edges=tuple(edges), theory="exact",
-                phi_gamma=np.asarray(pg), phi_psi=np.asarray(pp),
-            )  # fmt: skip
-        return SteadyResult(
-            params=p, sigma_x=np.asarray(sp.sigma_x), sigma_y=np.asarray(sp.sigma_y), phi=np.asarray(sp.phi),
-            Fx=np.asarray(Fx), Fy=np.asarray(Fy), Mz=np.asarray(Mz), adhesion_fraction=np.asarray(frac),
-            method="transient", model="full_contact_patch", equations=("4.1", "4.45", "4.49"),
-            grid=full.grid, fields=fields, edges=tuple(edges),
-        )  # fmt: skip
-
-    def plot_updates(self, run: Any, s_bar: float) -> dict[str, Any]:
-        """Plot data of Fx, Fy, Mz against s̄ for every model, with the cursor at s̄."""
-        a2 = 2.0 * run.scenario.tyre.a
-        x = run.s / a2
-        out = {}
-        for k, unit in (("Fx", "N"), ("Fy", "N"), ("Mz", "N·m")):
-            curves = tuple(Curve("s_bar", k, x, np.asarray(vals[k]), {}) for vals in run.models.values())
-            fam = CurveFamily(f"transient_{k}", f"{k} ({unit}) against s̄ = s/2a", "", curves)
-            first = next(iter(run.models.values()))
-            marker = (s_bar, float(np.interp(s_bar, x, first[k])))
-            pd = make_plot_data(fam, marker=marker)
-            labels = tuple(MODEL_LABELS[m] for m in run.models) + ("current s̄",)
-            out[k] = (pd, labels)
-        return out
-
-    def write_plots(self, updates: dict[str, Any]) -> None:
-        from ..viz.plots import uplot_kwargs
-
-        for k, (pd, labels) in updates.items():
-            handle = self.plots[k]
-            kw = uplot_kwargs(pd)
-            series = [dict(x) for x in kw["series"]]
-            series[0]["label"] = "s̄ (-)"
-            for i, lab in enumerate(labels, start=1):
-                if i < len(series):
-                    series[i]["label"] = lab
-            sig = tuple(x.get("label") for x in series)
-            if self._plot_sig.get(k) != sig:
-                handle.series = tuple(series)
-                handle.axes = ({"label": "s̄ = s/2a (-)"}, kw["axes"][1])
-                handle.title = kw["title"]
-                self._plot_sig[k] = sig
-            handle.data = tuple(np.asarray(a, dtype=np.float64) for a in kw["data"])
-            handle.scales = kw["scales"]
-            if not handle.visible:
-                handle.visible = True
 
     def readout_md(self, run: Any, s_bar: float) -> str:
         full = run.full

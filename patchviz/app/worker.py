@@ -128,6 +128,15 @@ class LatestValueWorker:
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
+    @property
+    def gate(self) -> RenderGate | None:
+        return self._gate
+
+    @property
+    def load(self) -> int:
+        """How many workers wait for this worker's gate (0 without a gate)."""
+        return self._gate.waiting if self._gate is not None else 0
+
     def submit(self, request: Any, interactive: bool = False) -> int:
         """Queue ``request`` (replacing any unprocessed one); returns its generation number."""
         with self._cv:
@@ -204,6 +213,6 @@ class LatestValueWorker:
 BUSY_WAITING = 4  # workers waiting at the gate from which the server counts as busy
 
 
-def render_load() -> int:
-    """How many workers are waiting for the process-wide gate (0 when renders do not queue)."""
-    return DEFAULT_GATE.waiting
+def render_load(gate: RenderGate | None = DEFAULT_GATE) -> int:
+    """How many workers are waiting for ``gate`` (0 when renders do not queue)."""
+    return gate.waiting if gate is not None else 0

@@ -34,11 +34,20 @@ from typing import Any
 
 from .. import __version__, api
 from ..scenario import Scenario, dumps_scenario, load_scenario
+from ..summary import summary, transient_summary
 from ..viz.plots import PlotData
-from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, scene_to_trimesh
+from ..viz.scene import (
+    DisplayOptions,
+    SceneData,
+    build_patch_scene,
+    build_static_scene,
+    scene_camber,
+    scene_to_trimesh,
+)
+from ..viz.viewplan import REST, SweepCache, plan_view, plot_data
 from . import playback
 from .common import Progress, no_progress
-from .plots import plot_figure_bytes, steady_plot_data, transient_plot_data
+from .plots import plot_figure_bytes
 from .tables import fields_csv, plot_csv, transient_csv
 from .view3d import check_scene, default_camera, merge_scenes, render_scene_png
 
@@ -101,38 +110,50 @@ def check_size(width: Any, height: Any) -> tuple[int, int]:
     return w, h
 
 
+def export_state(
+    scn: Scenario,
+    display: DisplayOptions,
+    camera: Any = None,
+    run: Any = None,
+    s_bar: float | None = None,
+) -> ExportState:
+    """The export state of one state of the explorer (or of a scenario file): its solution and
+    exactly the plots the explorer shows for it (:func:`~patchviz.viz.viewplan.plan_view`,
+    :data:`~patchviz.viz.viewplan.REST` quality). A scenario with a [transient] section is a
+    transient: ``run`` (computed when not given), the full contact patch at ``s_bar`` (default:
+    the end of the run), the curves against s̄ and the steady plots of its slips."""
+    notes: list[str] = []
+    camera = camera if camera is not None else default_camera(scn.tyre.a)
+    if scn.transient is None:
+        result = api.solve(scn)
+        plots = plot_data(plan_view(scn, result), REST, SweepCache(), notes)
+        return ExportState(scn, display, result, plots, camera=camera, notes=notes)
+    run = run if run is not None else api.solve_transient(scn)
+    top = scn.transient.distance / (2.0 * scn.tyre.a)
+    sb = top if s_bar is None else min(max(float(s_bar), 0.0), top)
+    steady_scn = scn.replace(transient=None)
+    steady = api.solve(steady_scn)
+    if run.full is not None:
+        result = run.snapshot(sb * 2.0 * scn.tyre.a)
+    else:
+        result = steady
+        notes.append("the run has no full contact patch model: the 3-D view is the steady state")
+    plots = plot_data(plan_view(steady_scn, steady, run=run, s_bar=sb), REST, SweepCache(), notes)
+    return ExportState(scn, display, result, plots, run, sb, camera, notes)
+
+
 def headless_state(
     scenario: Scenario | str, display: DisplayOptions | None = None, s_bar: float | None = None
 ) -> ExportState:
-    """The export state of a scenario without a browser: its steady solution and the explorer's
-    plots, or for a transient its run, the state at ``s_bar`` (default: the end of the run)
-    and the curves against s̄."""
-    scn = load_scenario(scenario)
-    display = display or DisplayOptions()
-    camera = default_camera(scn.tyre.a)
-    notes: list[str] = []
-    if scn.transient is None:
-        result = api.solve(scn)
-        return ExportState(scn, display, result, steady_plot_data(scn, result, notes=notes), camera=camera,
-                           notes=notes)  # fmt: skip
-    run = api.solve_transient(scn)
-    top = scn.transient.distance / (2.0 * scn.tyre.a)
-    sb = top if s_bar is None else min(max(float(s_bar), 0.0), top)
-    if run.full is not None:
-        result = playback.snapshot(run, sb * 2.0 * scn.tyre.a)
-    else:
-        result = api.solve(scn)
-        notes.append("the run has no full contact patch model: the 3-D view is the steady state")
-    plots = transient_plot_data(run, sb)
-    steady = api.solve(scn)  # the explorer's steady plots stay visible in the transient mode
-    plots.update(steady_plot_data(scn, steady, notes=notes))
-    return ExportState(scn, display, result, plots, run, sb, camera, notes)
+    """The export state of a scenario without a browser (:func:`export_state` with the
+    default display options and camera)."""
+    return export_state(load_scenario(scenario), display or DisplayOptions(), s_bar=s_bar)
 
 
 def scenes(state: ExportState) -> tuple[SceneData, SceneData]:
     """(static road scene, patch scene) of the state, from the live scene builders."""
     return build_static_scene(state.result.params, state.display), build_patch_scene(
-        state.result, state.display
+        state.result, state.display, camber=scene_camber(state.scenario)
     )
 
 
@@ -143,8 +164,6 @@ def scene_glb(scene: SceneData) -> bytes:
 
 
 def result_summary(state: ExportState) -> dict[str, Any]:
-    from ..cli import summary, transient_summary
-
     d = summary(state.scenario, state.result)
     if state.run is None:
         return d

@@ -24,12 +24,12 @@ from .. import api, sweeps
 from ..core import models
 from ..presets import shipped_preset_dir
 from ..scenario import Scenario, load_scenario
-from ..viz.plots import make_plot_data
-from ..viz.scene import DisplayOptions, build_patch_scene, build_static_scene
-from . import playback
+from ..viz.plots import MODEL_LABELS, make_plot_data
+from ..viz.scene import DisplayOptions, build_patch_scene, build_static_scene, scene_camber
+from ..viz.viewplan import REST, plan_view, plot_data, transient_plot_data
 from .book import BOOK, BookValue
 from .common import Progress, axis_label, check_finite, figure_bytes, new_figure, no_progress
-from .plots import MODEL_LABELS, draw_plot, transient_plot_data
+from .plots import draw_plot
 from .view3d import default_camera, draw_scene, merge_scenes
 
 FIG_RE = re.compile(r"Fig\.\s*(\d+)\.(\d+)")
@@ -120,9 +120,12 @@ def _curves(ax: Any, fam: Any, marker: tuple[float, float] | None = None) -> Non
     draw_plot(ax, make_plot_data(fam, marker=marker), highlight_first=False)
 
 
-def _view(ax: Any, result: Any) -> None:
+def _view(ax: Any, result: Any, scn: Scenario | None = None) -> None:
     opts = DisplayOptions()
-    scene = merge_scenes(build_static_scene(result.params, opts), build_patch_scene(result, opts))
+    camber = scene_camber(scn) if scn is not None else None
+    scene = merge_scenes(
+        build_static_scene(result.params, opts), build_patch_scene(result, opts, camber=camber)
+    )
     draw_scene(ax, scene, default_camera(result.params.a), labels=False)
 
 
@@ -132,7 +135,7 @@ def _snapshots(fig: Any, scn: Scenario, s_bars: tuple[float, ...], key: str, tit
     a2 = 2.0 * scn.tyre.a
     row = None
     for i, sb in enumerate(s_bars):
-        r = playback.snapshot(run, sb * a2)
+        r = run.snapshot(sb * a2)
         row = _row(r)
         ax.plot(row["xi_bar"], check_finite(f"{key} at s̄ = {sb:g}", row[key]), color=COLORS[i % 7],
                 ls=STYLES[i % 5], lw=1.6, label=f"s̄ = {sb:.3g}")  # fmt: skip
@@ -440,10 +443,10 @@ def _generic(fig: Any, scn: Scenario) -> None:
             draw_plot(fig.add_subplot(1, 3, i + 1), plots[f"transient_{k}"])
         return
     r = api.solve(scn)
-    _view(fig.add_subplot(1, 3, 1, projection="3d"), r)
-    fy, mz, _ = sweeps.lateral_curves(scn, longitudinal=(scn.slip.sigma_x,), n=121)
-    _curves(fig.add_subplot(1, 3, 2), fy, marker=(scn.slip.sigma_y, float(r.Fy)))
-    _curves(fig.add_subplot(1, 3, 3), mz, marker=(scn.slip.sigma_y, float(r.Mz)))
+    _view(fig.add_subplot(1, 3, 1, projection="3d"), r, scn)
+    plots = plot_data(plan_view(scn, r), REST)  # the explorer's view plan
+    draw_plot(fig.add_subplot(1, 3, 2), plots["lateral_Fy"])
+    draw_plot(fig.add_subplot(1, 3, 3), plots["lateral_Mz"])
 
 
 RENDERERS: dict[str, Callable[[Any, Scenario], None]] = {

@@ -20,33 +20,13 @@ from typing import Any
 import numpy as np
 
 from ..core.result import SteadyResult
-from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene
+from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, scene_camber
 from .common import Progress, check_finite, new_figure, no_progress
+from .scene_writer import SceneWriter
 from .view3d import check_scene, draw_scene
 
 MAX_FRAMES = 60
 FRAME_DT = 0.1  # s of playback per frame
-
-
-def snapshot(run: Any, s: float) -> SteadyResult:
-    """The full contact patch of ``run`` at the stored distance nearest ``s`` (m) as a result
-    the scene builder draws (forces interpolated at s)."""
-    full = run.full
-    if full is None:
-        raise ValueError("the transient run has no full contact patch model; its fields are not available")
-    p = run.scenario.tyre
-    s = min(max(float(s), float(full.s[0])), float(full.s[-1]))
-    fields = full.fields_at(s)
-    edges = full.edges_at(s)
-    Fx, Fy, Mz = (float(np.interp(s, full.s, getattr(full, k))) for k in ("Fx", "Fy", "Mz"))
-    frac = float(np.interp(s, full.s, np.asarray(full.adhesion_fraction, dtype=float)))
-    sp = run.scenario.slip
-    return SteadyResult(
-        params=p, sigma_x=np.asarray(sp.sigma_x), sigma_y=np.asarray(sp.sigma_y), phi=np.asarray(sp.phi),
-        Fx=np.asarray(Fx), Fy=np.asarray(Fy), Mz=np.asarray(Mz), adhesion_fraction=np.asarray(frac),
-        method="transient", model="full_contact_patch", equations=tuple(full.equations),
-        grid=full.grid, fields=fields, edges=tuple(edges),
-    )  # fmt: skip
 
 
 def frame_distances(run: Any, max_frames: int = MAX_FRAMES) -> np.ndarray:
@@ -65,15 +45,16 @@ def frames(
     out = []
     dist = frame_distances(run, max_frames)
     # one magnification and height for the whole run, so the frames are comparable
-    snaps = [snapshot(run, s) for s in dist]
+    snaps = [run.snapshot(s) for s in dist]
     umax = max(float(np.max(np.hypot(r.fields.ux, r.fields.uy))) for r in snaps)
     opts = display
+    camber = scene_camber(run.scenario)
     if display.bristle_magnification is None and umax > 0.0:
         from ..viz.scene import BRISTLE_TARGET_FRAC
 
         opts = _replace(display, bristle_magnification=BRISTLE_TARGET_FRAC * run.scenario.tyre.a / umax)
     for k, (s, r) in enumerate(zip(dist, snaps)):
-        out.append((float(s), r, build_patch_scene(r, opts)))
+        out.append((float(s), r, build_patch_scene(r, opts, camber=camber)))
         progress((k + 1) / len(dist), f"frame {k + 1}/{len(dist)}")
     return out
 
@@ -85,55 +66,6 @@ def _replace(opts: DisplayOptions, **kw: Any) -> DisplayOptions:
 
 
 # ---------------------------------------------------------------------------- HTML (viser)
-def _write_nodes(api: Any, scene: SceneData, handles: dict[str, tuple[Any, str]]) -> None:
-    """Write ``scene``'s items as nodes of ``api`` (a server's scene), updating lines and labels
-    in place and removing the "/patch" nodes the scene no longer has."""
-    import trimesh
-
-    seen = set()
-    for name, m in scene.meshes.items():
-        seen.add(name)
-        old = handles.pop(name, None)
-        if old is not None:
-            old[0].remove()
-        if m.vertex_colors is not None:
-            tm = trimesh.Trimesh(m.vertices, m.faces, vertex_colors=m.vertex_colors, process=False)
-            h = api.add_mesh_trimesh(name, tm, cast_shadow=False, receive_shadow=False)
-        else:
-            h = api.add_mesh_simple(
-                name, m.vertices, m.faces, color=tuple(int(c) for c in m.color), opacity=m.opacity,
-                side="double" if m.double_sided else "front", flat_shading=False,
-                cast_shadow=False, receive_shadow=False,
-            )  # fmt: skip
-        handles[name] = (h, "mesh")
-    for name, ln in scene.lines.items():
-        seen.add(name)
-        old = handles.get(name)
-        if old is not None and old[1] == "lines":
-            old[0].points = ln.points
-            old[0].colors = ln.colors
-            continue
-        if old is not None:
-            old[0].remove()
-        h = api.add_line_segments(
-            name, ln.points, ln.colors, thickness=ln.thickness, thickness_units="screen"
-        )
-        handles[name] = (h, "lines")
-    for name, lb in scene.labels.items():
-        seen.add(name)
-        old = handles.get(name)
-        pos = tuple(float(c) for c in lb.position)
-        if old is not None and old[1] == "label":
-            old[0].text = lb.text
-            old[0].position = pos
-            continue
-        if old is not None:
-            old[0].remove()
-        handles[name] = (api.add_label(name, lb.text, position=pos), "label")
-    for name in [n for n in handles if n.startswith("/patch") and n not in seen]:
-        handles.pop(name)[0].remove()
-
-
 @contextlib.contextmanager
 def recorder():  # noqa: ANN201 - a context manager
     """A throwaway viser server on a free local port (its start-up banner suppressed)."""
@@ -169,10 +101,10 @@ def scene_html(
             server.initial_camera.position = (px, py, pz)
             server.initial_camera.look_at = (lx, ly, lz)
         ser = server.get_scene_serializer()
-        handles: dict[str, tuple[Any, str]] = {}
-        _write_nodes(server.scene, static, handles)
+        writer = SceneWriter(server.scene)  # the live explorer's writer: the same nodes, frame by frame
+        writer.write(static, prefix="/road")
         for k, sc in enumerate(patch_frames):
-            _write_nodes(server.scene, sc, handles)
+            writer.write(sc, prefix="/patch")
             ser.insert_sleep(dt)
             progress((k + 1) / len(patch_frames), f"recording frame {k + 1}/{len(patch_frames)}")
         return ser.as_html()

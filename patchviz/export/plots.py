@@ -4,24 +4,17 @@ for a scenario without a browser.
 :func:`draw_plot` draws one :class:`~patchviz.viz.plots.PlotData` (the data behind a uPlot of
 the explorer) on a matplotlib Axes: every series with its colour and label, the operating point
 as a marker, axis labels with units in the book's notation (σx, σy, ϕ, Fx [N], Mz [N m]) and a
-legend. :func:`steady_plot_data` builds the explorer's steady plots (friction circle, Fy and Mz
-against the lateral slip, the Gough plot, Fx against the longitudinal slip, pure-spin curves)
-with the same :mod:`patchviz.sweeps` builders; :func:`transient_plot_data` the curves Fx, Fy,
-Mz against s̄ = s/2a of a transient run.
+legend. Which plots a state has, and their data, come from the view plan
+(:mod:`patchviz.viz.viewplan`), the same as the explorer's.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from .. import sweeps
-from ..scenario import Scenario
-from ..sweeps import Curve, CurveFamily
-from ..viz.plots import MODEL_LABELS, PlotData, make_plot_data, reference_values
+from ..viz.plots import PlotData
 from .common import axis_label, check_finite, figure_bytes, new_figure
 
 PLOT_N = 81
@@ -74,88 +67,3 @@ def plot_figure_bytes(pd: PlotData, fmt: str, width_px: int = 800, height_px: in
     draw_plot(ax, pd)
     fig.tight_layout()
     return figure_bytes(fig, fmt)
-
-
-# ---------------------------------------------------------------------------- data (headless)
-def steady_plot_data(
-    scn: Scenario, result: Any, grid: tuple[int, int] = PLOT_GRID, notes: list[str] | None = None
-) -> dict[str, PlotData]:
-    """The explorer's steady plots of ``scn`` at the operating point of ``result`` (keys as in
-    the explorer: friction_circle, lateral_Fy, lateral_Mz, gough, longitudinal_Fx, and spin_Fy,
-    spin_Mz when spin is active or the tyre is thin). A family whose sweep leaves the valid
-    range of the scenario (e.g. a spin sweep of the exact theory beyond ϕγ = 1/b) is left out,
-    with the reason appended to ``notes``."""
-    n_xi, n_eta = scn.solve.grid
-    pscn = scn.with_solve(grid=[min(n_xi, grid[0]), min(n_eta, grid[1])])
-    s = scn.slip
-    vals = dict(s.values)
-    pdef = "theoretical" if s.definition == "theoretical" else "geometrical"
-    if pdef == "theoretical":
-        lon, lat = s.sigma_x, s.sigma_y
-    else:
-        lon = vals.get("kappa_x", 0.0)
-        lat = vals.get("alpha_deg", math.degrees(vals.get("alpha", math.atan(vals.get("kappa_y", 0.0)))))
-    Fx, Fy, Mz = float(result.Fx), float(result.Fy), float(result.Mz)
-    lats = (lat, *reference_values(lat, (0.05, 0.1, 0.2) if pdef == "theoretical" else (3.0, 6.0, 12.0)))
-    lons = (lon, *reference_values(lon, (0.0, 0.1, 0.2)))
-    out: dict[str, PlotData] = {}
-
-    def family(keys: str, build: Any) -> None:
-        try:
-            build()
-        except ValueError as exc:
-            if notes is not None:
-                notes.append(f"plots {keys}: left out ({' '.join(str(exc).split())})")
-
-    def fc() -> None:
-        fam = sweeps.friction_circle(pscn, lateral=lats, definition=pdef, n=PLOT_N)
-        out["friction_circle"] = make_plot_data(fam, marker=(Fx, Fy))
-
-    def lateral() -> None:
-        fy, mz, gough = sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=PLOT_N)
-        out["lateral_Fy"] = make_plot_data(fy, marker=(lat, Fy))
-        out["lateral_Mz"] = make_plot_data(mz, marker=(lat, Mz))
-        out["gough"] = make_plot_data(gough, marker=(Fy, Mz))
-
-    def longitudinal() -> None:
-        fx = sweeps.longitudinal_curves(pscn, lateral=lats[:3], definition=pdef, n=PLOT_N)
-        out["longitudinal_Fx"] = make_plot_data(fx, marker=(lon, Fx))
-
-    def spin() -> None:
-        sfy, smz = sweeps.spin_curves(pscn, n=2 * PLOT_N + 1)
-        key_val = vals.get("phi_psi", s.phi) if s.definition == "geometrical" else s.phi
-        out["spin_Fy"] = make_plot_data(sfy, marker=(key_val, Fy))
-        out["spin_Mz"] = make_plot_data(smz, marker=(key_val, Mz))
-
-    family("friction_circle", fc)
-    family("lateral_Fy, lateral_Mz, gough", lateral)
-    family("longitudinal_Fx", longitudinal)
-    if abs(s.phi) > 0.0 or scn.tyre.thin:
-        family("spin_Fy, spin_Mz", spin)
-    return out
-
-
-def transient_plot_data(run: Any, s_bar: float) -> dict[str, PlotData]:
-    """Fx, Fy and Mz against s̄ = s/2a for every model of ``run``, the cursor at ``s_bar`` on
-    the first model (keys "transient_Fx", "transient_Fy", "transient_Mz")."""
-    a2 = 2.0 * run.scenario.tyre.a
-    x = np.asarray(run.s, dtype=float) / a2
-    out = {}
-    for k, unit in (("Fx", "N"), ("Fy", "N"), ("Mz", "N·m")):
-        curves = tuple(Curve("s_bar", k, x, np.asarray(v[k], dtype=float), {}) for v in run.models.values())
-        fam = CurveFamily(f"transient_{k}", f"{k} ({unit}) against s̄ = s/2a", "", curves)
-        first = next(iter(run.models.values()))
-        pd = make_plot_data(fam, marker=(s_bar, float(np.interp(s_bar, x, first[k]))))
-        out[f"transient_{k}"] = relabel_transient(pd, list(run.models))
-    return out
-
-
-def relabel_transient(pd: PlotData, models: list[str]) -> PlotData:
-    """Name the series of a transient plot after their models, the axis s̄ = s/2a (-)."""
-    labels = list(pd.labels)
-    for i, m in enumerate(models):
-        if i < len(labels) and i != pd.marker_series_index:
-            labels[i] = MODEL_LABELS.get(m, m)
-    if pd.marker_series_index is not None:
-        labels[pd.marker_series_index] = "current s̄"
-    return replace(pd, labels=tuple(labels), x_label="s̄ = s/2a (-)")

@@ -128,7 +128,18 @@ def make_plot_data(
         raise ValueError(f"family {family.name!r} has no curves")
     cols = [colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)] for k in range(len(curves))]
     labels = [c.label or (c.y_label if len(curves) == 1 else f"curve {k + 1}") for k, c in enumerate(curves)]
-    return _aligned(family, curves, labels, cols, ["solid"] * len(curves), marker, max_points)
+    return with_marker(_aligned(family, curves, labels, cols, ["solid"] * len(curves), max_points), marker)
+
+
+def plot_base(family: CurveFamily, max_points: int = 800) -> PlotData:
+    """:func:`make_plot_data` without the marker (to be cached and given one by
+    :func:`with_marker`)."""
+    return make_plot_data(family, None, max_points)
+
+
+def overlay_base(primary: CurveFamily, secondary: CurveFamily, max_points: int = 800) -> PlotData:
+    """:func:`make_overlay_plot_data` without the marker."""
+    return make_overlay_plot_data(primary, secondary, None, max_points)
 
 
 def make_overlay_plot_data(
@@ -152,7 +163,7 @@ def make_overlay_plot_data(
     labels = [f"{c.label or c.y_label} ({tags[0]})" for c in pc]
     labels += [f"{c.label or c.y_label} ({tags[1]})" for c in sc]
     styles = ["solid"] * len(pc) + ["dashed"] * len(sc)
-    return _aligned(primary, curves, labels, cols, styles, marker, max_points)
+    return with_marker(_aligned(primary, curves, labels, cols, styles, max_points), marker)
 
 
 def _aligned(
@@ -161,9 +172,10 @@ def _aligned(
     curve_labels: Sequence[str],
     curve_colors: Sequence[str],
     curve_styles: Sequence[str],
-    marker: tuple[float, float] | None,
     max_points: int,
 ) -> PlotData:
+    """The aligned data of the curves, without an operating point (the costly part: the
+    branches, the union grid and the interpolation; :func:`with_marker` adds the point)."""
     if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) or max_points < 2:
         raise ValueError(f"max_points = {max_points!r} is out of range; valid range: integer >= 2")
     xs = [np.asarray(c.x, dtype=float).ravel() for c in curves]
@@ -191,11 +203,6 @@ def _aligned(
             styles.append(style)
 
     must = [b[0][[0, -1]] for b in series]
-    if marker is not None:
-        mx, my = (float(v) for v in marker)
-        if not (math.isfinite(mx) and math.isfinite(my)):
-            raise ValueError(f"marker = {marker!r} is not finite; valid: (x, y) finite reals")
-        must.append(np.array([mx]))
     must_arr = np.unique(np.concatenate(must)) if must else np.zeros(0)
     union = np.unique(np.concatenate([b[0] for b in series] + [must_arr])) if series else must_arr
     grid = _thin(union, must_arr, int(max_points))
@@ -208,16 +215,6 @@ def _aligned(
         inside = (grid >= bx[0]) & (grid <= bx[-1])
         v[inside] = np.interp(grid[inside], bx, by)
         out_ys.append(v)
-    marker_idx = None
-    if marker is not None:
-        m = np.full(grid.shape, np.nan)
-        m[int(np.searchsorted(grid, mx))] = my
-        out_ys.append(m)
-        labels.append("operating point")
-        cols.append(colors.MARKER_HEX)
-        styles.append("solid")
-        marker_idx = len(out_ys) - 1
-
     yall = np.concatenate(out_ys) if out_ys else np.zeros(0)
     return PlotData(
         x=grid.astype(np.float64),
@@ -229,8 +226,54 @@ def _aligned(
         title=f"{family.title} ({family.reference})" if family.reference else family.title,
         x_range=_padded_range(grid),
         y_range=_padded_range(yall),
-        marker_series_index=marker_idx,
+        marker_series_index=None,
         styles=tuple(styles),
+    )
+
+
+def with_marker(base: PlotData, marker: tuple[float, float] | None) -> PlotData:
+    """``base`` (without a marker) with the operating-point ``marker`` (x, y): its x joins the
+    shared grid (every series takes its linear interpolant there, NaN outside its own range)
+    and a marker series, NaN except at that x, is appended. Cheap: a plot whose curves did not
+    change keeps its base and only moves the marker."""
+    if marker is None:
+        return base
+    if base.marker_series_index is not None:
+        raise ValueError("the plot data has a marker already; valid: data built without one")
+    mx, my = (float(v) for v in marker)
+    if not (math.isfinite(mx) and math.isfinite(my)):
+        raise ValueError(f"marker = {marker!r} is not finite; valid: (x, y) finite reals")
+    x = base.x
+    i = int(np.searchsorted(x, mx))
+    if i < x.size and x[i] == mx:
+        grid, ys = x, list(base.ys)
+    else:
+        grid = np.insert(x, i, mx)
+        ys = []
+        for y in base.ys:
+            if 0 < i < x.size and np.isfinite(y[i - 1]) and np.isfinite(y[i]):
+                t = (mx - x[i - 1]) / (x[i] - x[i - 1])
+                v = y[i - 1] + t * (y[i] - y[i - 1])
+            else:
+                v = np.nan
+            ys.append(np.insert(y, i, v))
+    m = np.full(grid.shape, np.nan)
+    m[i] = my
+    ys.append(m)
+    lo, hi = base.y_range
+    y_range = base.y_range if lo <= my <= hi else _padded_range(np.concatenate([*base.ys, m]))
+    return PlotData(
+        x=grid,
+        ys=tuple(ys),
+        labels=(*base.labels, "operating point"),
+        colors=(*base.colors, colors.MARKER_HEX),
+        x_label=base.x_label,
+        y_label=base.y_label,
+        title=base.title,
+        x_range=_padded_range(grid),
+        y_range=y_range,
+        marker_series_index=len(ys) - 1,
+        styles=(*base.styles, "solid"),
     )
 
 

@@ -18,6 +18,7 @@ finite (checked when the item is made).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -270,8 +271,13 @@ class SceneData:
 # ---------------------------------------------------------------------- coordinates
 def book_to_scene(x: object, y: object, z: object = 0.0) -> np.ndarray:
     """Book (x fwd, y right, z down) → scene (X, Y, Z) = (x, −y, −z), stacked on the last axis."""
-    x, y, z = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, z)))
-    return np.stack([x, -y, -z], axis=-1)
+    xa, ya, za = (np.asarray(v, dtype=float) for v in (x, y, z))
+    shape = np.broadcast_shapes(xa.shape, ya.shape, za.shape)
+    out = np.empty((*shape, 3))
+    out[..., 0] = xa
+    np.negative(ya, out=out[..., 1])
+    np.negative(za, out=out[..., 2])
+    return out
 
 
 def _rgb_hex(rgb: object) -> str:
@@ -365,9 +371,17 @@ def _padded(result: SteadyResult) -> _Padded:
     return _Padded(xp, yp, src, zero)
 
 
+@functools.lru_cache(maxsize=64)
 def _grid_faces(n_rows: int, n: int) -> np.ndarray:
     """Two triangles per cell of an (n_rows, n) vertex grid, wound so normals point to scene +Z
-    (rows ascending in book y = descending scene Y, columns descending in x)."""
+    (rows ascending in book y = descending scene Y, columns descending in x). Cached per grid
+    (the topology of a surface does not change while a slider moves); read-only."""
+    faces = _grid_faces_uncached(n_rows, n)
+    faces.flags.writeable = False
+    return faces
+
+
+def _grid_faces_uncached(n_rows: int, n: int) -> np.ndarray:
     r, i = np.meshgrid(np.arange(n_rows - 1), np.arange(n - 1), indexing="ij")
     v00 = (r * n + i).ravel()
     v01 = v00 + 1
@@ -390,11 +404,18 @@ def _height_at(pad: _Padded, heights: np.ndarray, x: np.ndarray, y: np.ndarray) 
     y = np.asarray(y, dtype=float)
     rows_y = pad.y[:, 0]
     j = np.clip(np.searchsorted(rows_y, y), 1, len(rows_y) - 1)
+    # every row at once: row r's ascending x shifted by r·L (L > any row's span), so one
+    # np.interp over the concatenated rows interpolates each point along its own row
+    xr = pad.x[:, ::-1]  # ascending x per row
+    lo, hi = xr[:, 0], xr[:, -1]
+    L = float(np.max(hi - lo)) + 1.0
+    shift = np.arange(xr.shape[0]) * L
+    xs = (xr - lo[:, None] + shift[:, None]).ravel()
+    hs = heights[:, ::-1].ravel()
     h = np.empty((2, x.size))
     for side, rows in enumerate((j - 1, j)):
-        for r in np.unique(rows):  # one vectorised interpolation per row (points grouped by row)
-            sel = rows == r
-            h[side, sel] = np.interp(x[sel], pad.x[r][::-1], heights[r][::-1])  # ascending x
+        q = np.clip(x, lo[rows], hi[rows]) - lo[rows] + shift[rows]
+        h[side] = np.interp(q, xs, hs)
     y0, y1 = rows_y[j - 1], rows_y[j]
     with np.errstate(divide="ignore", invalid="ignore"):
         w = np.where(y1 == y0, 0.0, np.clip((y - y0) / (y1 - y0), 0.0, 1.0))
@@ -637,6 +658,15 @@ def wheel_pose(params: TyreParams, sigma_x: float, sigma_y: float, phi_gamma: fl
     except ValueError:
         gamma = None
     return WheelPose(gamma, alpha)
+
+
+def scene_camber(scn: Any) -> float:
+    """The camber angle γ (rad) the 3-D view draws for a scenario: arcsin(ϕγ Rr/(1 − εγ))
+    (1.12b), or γ as given for geometrical slips; NaN when no camber angle gives its camber
+    spin. The live view and every export draw the wheel with it."""
+    s = scn.slip
+    g = wheel_pose(scn.tyre, s.sigma_x, s.sigma_y, s.phi_gamma).gamma
+    return math.nan if g is None else g
 
 
 def wheel_frame(gamma: float, alpha: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,0 +1,204 @@
+"""The one scene writer: :class:`~patchviz.viz.scene.SceneData` into a viser scene.
+
+The live explorer writes each frame of a browser tab into ``client.scene``; the offline HTML
+playback writes each frame of a run into a throwaway server's scene, whose serializer records
+the messages. Both go through :class:`SceneWriter`, so a frame looks the same in both.
+
+What it sends. A node keeps its handle between frames and only what changed is sent:
+
+- one-colour meshes update their vertices in place (the faces, colour and opacity are the
+  node's signature; a new signature replaces the node);
+- per-vertex-coloured meshes are sent as a binary glTF (viser has no in-place update for
+  them); the GLB is assembled here from the vertex, colour and index arrays with the index
+  buffer cached while the faces stay the same (the topology of a surface does not change while
+  a slider moves), which costs a fraction of a trimesh export;
+- line segments and labels update their points, colours, thickness, text and position in
+  place, each only when it differs from what was last sent;
+- nodes under ``prefix`` that the new scene no longer has are removed.
+
+Ownership: one writer per scene and per thread of writing (a session's render worker, one
+export), never shared; it holds no lock.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from typing import Any
+
+import numpy as np
+
+from ..viz.scene import MeshItem, SceneData
+
+_GLB_MAGIC = 0x46546C67  # "glTF"
+_JSON_CHUNK = 0x4E4F534A
+_BIN_CHUNK = 0x004E4942
+_FLOAT, _UBYTE, _UINT = 5126, 5121, 5125
+_ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
+
+
+def _pad4(b: bytes, fill: bytes = b"\x00") -> bytes:
+    return b + fill * (-len(b) % 4)
+
+
+def mesh_glb(
+    vertices: np.ndarray, faces: np.ndarray, vertex_colors: np.ndarray, index_bytes: bytes | None = None
+) -> bytes:
+    """A binary glTF 2.0 of one triangle mesh with per-vertex RGBA colours (unlit geometry,
+    viser's default material), in the coordinates given (viser's scene frame).
+
+    ``vertices`` (n, 3) float, ``faces`` (m, 3) int, ``vertex_colors`` (n, 3|4) uint8;
+    ``index_bytes`` is ``faces`` as little-endian uint32 (pass it to reuse a cached buffer)."""
+    v = np.ascontiguousarray(vertices, dtype="<f4")
+    c = np.asarray(vertex_colors)
+    if c.shape[1] == 3:
+        c = np.concatenate([c, np.full((c.shape[0], 1), 255, dtype=np.uint8)], axis=1)
+    c = np.ascontiguousarray(c, dtype=np.uint8)
+    idx = index_bytes if index_bytes is not None else np.ascontiguousarray(faces, dtype="<u4").tobytes()
+    vb, cb = v.tobytes(), c.tobytes()
+    n, n_idx = v.shape[0], len(idx) // 4
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    off_c = len(vb)
+    off_i = off_c + len(cb)
+    gltf = {
+        "asset": {"version": "2.0", "generator": "patchviz"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [
+            {"primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 1}, "indices": 2, "mode": 4}]}
+        ],
+        "buffers": [{"byteLength": off_i + len(idx)}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": len(vb), "target": _ARRAY_BUFFER},
+            {"buffer": 0, "byteOffset": off_c, "byteLength": len(cb), "target": _ARRAY_BUFFER},
+            {"buffer": 0, "byteOffset": off_i, "byteLength": len(idx), "target": _ELEMENT_ARRAY_BUFFER},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": _FLOAT, "count": n, "type": "VEC3",
+             "min": [float(x) for x in lo], "max": [float(x) for x in hi]},
+            {"bufferView": 1, "componentType": _UBYTE, "normalized": True, "count": n, "type": "VEC4"},
+            {"bufferView": 2, "componentType": _UINT, "count": n_idx, "type": "SCALAR"},
+        ],
+    }  # fmt: skip
+    js = _pad4(json.dumps(gltf, separators=(",", ":")).encode("ascii"), b" ")
+    binary = _pad4(vb + cb + idx)
+    total = 12 + 8 + len(js) + 8 + len(binary)
+    return b"".join(
+        (
+            struct.pack("<III", _GLB_MAGIC, 2, total),
+            struct.pack("<II", len(js), _JSON_CHUNK),
+            js,
+            struct.pack("<II", len(binary), _BIN_CHUNK),
+            binary,
+        )
+    )
+
+
+class SceneWriter:
+    """Writes scenes into one viser scene API (``client.scene`` or a server's ``scene``)."""
+
+    def __init__(self, scene_api: Any):
+        self.api = scene_api
+        self._nodes: dict[str, tuple[Any, str, Any]] = {}  # name -> (handle, kind, signature)
+        self._sent: dict[str, Any] = {}  # name -> the last values sent (skip unchanged ones)
+        self._index: dict[str, tuple[np.ndarray, bytes]] = {}  # name -> (faces, as uint32 bytes)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._nodes)
+
+    def clear(self) -> None:
+        """Forget the handles (the scene they belong to is gone with its client)."""
+        self._nodes.clear()
+        self._sent.clear()
+        self._index.clear()
+
+    def _index_bytes(self, name: str, faces: np.ndarray) -> bytes:
+        """``faces`` as uint32 bytes, from the cache while the node's faces are unchanged."""
+        hit = self._index.get(name)
+        if hit is not None and (
+            hit[0] is faces or (hit[0].shape == faces.shape and np.array_equal(hit[0], faces))
+        ):
+            return hit[1]
+        b = np.ascontiguousarray(faces, dtype="<u4").tobytes()
+        self._index[name] = (faces if not faces.flags.writeable else np.array(faces, copy=True), b)
+        return b
+
+    def _mesh(self, name: str, m: MeshItem) -> None:
+        old = self._nodes.get(name)
+        if m.vertex_colors is not None:
+            glb = mesh_glb(m.vertices, m.faces, m.vertex_colors, self._index_bytes(name, m.faces))
+            if old is not None and old[1] == "glb" and self._sent.get(name) == glb:
+                return  # the same surface as the last frame
+            if old is not None:
+                old[0].remove()
+            handle = self.api.add_glb(name, glb, cast_shadow=False, receive_shadow=False)
+            self._nodes[name] = (handle, "glb", None)
+            self._sent[name] = glb
+            return
+        sig = (m.faces.shape, m.color, round(m.opacity, 4), m.double_sided)
+        if old is not None and old[1] == "simple" and old[2] == sig:
+            last = self._sent.get(name)
+            if last is None or not np.array_equal(last, m.vertices):
+                old[0].vertices = m.vertices
+                self._sent[name] = m.vertices
+            return
+        if old is not None:
+            old[0].remove()
+        handle = self.api.add_mesh_simple(
+            name, m.vertices, m.faces, color=tuple(int(c) for c in m.color), opacity=m.opacity,
+            side="double" if m.double_sided else "front", flat_shading=False,
+            cast_shadow=False, receive_shadow=False,
+        )  # fmt: skip
+        self._nodes[name] = (handle, "simple", sig)
+        self._sent[name] = m.vertices
+
+    def write(self, scene: SceneData, prefix: str) -> None:
+        """Write ``scene``; remove the nodes under ``prefix`` that it no longer has."""
+        seen = set()
+        for name, m in scene.meshes.items():
+            seen.add(name)
+            self._mesh(name, m)
+        for name, ln in scene.lines.items():
+            seen.add(name)
+            old = self._nodes.get(name)
+            if old is not None and old[1] == "lines":  # update in place: no new handle
+                handle = old[0]
+                last = self._sent.get(name)
+                if last is None or not np.array_equal(last[0], ln.points):
+                    handle.points = ln.points
+                if last is None or not np.array_equal(last[1], ln.colors):
+                    handle.colors = ln.colors
+                self._sent[name] = (ln.points, ln.colors)
+                if old[2] != ln.thickness:
+                    handle.thickness = ln.thickness
+                    self._nodes[name] = (handle, "lines", ln.thickness)
+                continue
+            if old is not None:
+                old[0].remove()
+            handle = self.api.add_line_segments(
+                name, ln.points, ln.colors, thickness=ln.thickness, thickness_units="screen"
+            )
+            self._nodes[name] = (handle, "lines", ln.thickness)
+            self._sent[name] = (ln.points, ln.colors)
+        for name, lb in scene.labels.items():
+            seen.add(name)
+            old = self._nodes.get(name)
+            pos = tuple(float(c) for c in lb.position)
+            if old is not None and old[1] == "label":
+                if old[2] != lb.text:
+                    old[0].text = lb.text
+                    self._nodes[name] = (old[0], "label", lb.text)
+                if self._sent.get(name) != pos:
+                    old[0].position = pos
+                    self._sent[name] = pos
+                continue
+            if old is not None:
+                old[0].remove()
+            self._nodes[name] = (self.api.add_label(name, lb.text, position=pos), "label", lb.text)
+            self._sent[name] = pos
+        for name in [n for n in self._nodes if n.startswith(prefix) and n not in seen]:
+            self._nodes.pop(name)[0].remove()
+            self._sent.pop(name, None)
+            self._index.pop(name, None)

@@ -1,0 +1,325 @@
+"""What a state shows: the view plan, one pure function shared by the explorer and every export.
+
+:func:`plan_view` decides, from a scenario and its solution (and for a transient its run and the
+current s̄), which plots the state shows, in which order, which curves each holds (the current
+slip and the reference slips), where the operating point sits on each, and which plots overlay
+the classic theory (dashed) over the exact one (Figs. 5.3, 5.4). :func:`plot_data` turns a plan
+into :class:`~patchviz.viz.plots.PlotData` with the :mod:`patchviz.sweeps` builders, reusing
+the sweeps of a :class:`SweepCache` while nothing they depend on has changed.
+
+The live explorer (a browser tab's render worker), the Export tab, ``patchviz export`` and
+``patchviz figures`` all call these two functions, so an export holds exactly the plots the
+explorer shows for the same state.
+
+Steady plots (keys): ``friction_circle`` (Fig. 3.4), ``lateral_Fy``, ``lateral_Mz`` (Fig. 3.3),
+``gough`` (Mz against Fy), ``longitudinal_Fx`` (Fig. 3.2), ``longitudinal_Mz`` (Figs. 5.3b, 5.4b)
+and, when spin is active or the tyre is thin, ``spin_Fy``, ``spin_Mz`` (Fig. 3.6). A transient
+adds ``transient_Fx``, ``transient_Fy``, ``transient_Mz`` against s̄ = s/2a for every model run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable
+from contextlib import AbstractContextManager
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from .. import sweeps
+from ..scenario import Scenario
+from ..sweeps import Curve, CurveFamily
+from .plots import (
+    MODEL_LABELS,
+    PlotData,
+    make_plot_data,
+    overlay_base,
+    plot_base,
+    reference_values,
+    with_marker,
+)
+
+STEADY_KEYS = (
+    "friction_circle", "lateral_Fy", "lateral_Mz", "longitudinal_Fx", "longitudinal_Mz", "gough",
+    "spin_Fy", "spin_Mz",
+)  # fmt: skip
+TRANSIENT_KEYS = ("transient_Fx", "transient_Fy", "transient_Mz")
+LATERAL_REFS = {"theoretical": (0.05, 0.1, 0.2), "geometrical": (3.0, 6.0, 12.0)}  # σy (-) or α (deg)
+LONGITUDINAL_REFS = (0.0, 0.1, 0.2)  # σx or κx (-)
+
+
+@dataclass(frozen=True)
+class Quality:
+    """Grids (n_ξ, n_η) and points per curve of the plot sweeps. The exact theory (Ch. 5)
+    traces every node's trajectory, so it sweeps on coarser grids with fewer points."""
+
+    name: str
+    grid: tuple[int, int]
+    n: int
+    exact_grid: tuple[int, int]
+    exact_n: int
+
+
+DRAG = Quality("drag", (30, 8), 81, (30, 12), 41)  # while a slider moves
+REST = Quality("rest", (60, 16), 81, (50, 16), 61)  # at rest, and in every export
+
+
+@dataclass(frozen=True)
+class PlotPlan:
+    """One plot: its key, the sweep family it comes from, the operating point (x, y) and
+    whether the classic theory is drawn dashed over the exact one."""
+
+    key: str
+    family: str  # "friction_circle" | "lateral" | "longitudinal" | "spin"
+    marker: tuple[float, float]
+    overlay: bool = False
+
+
+@dataclass(frozen=True)
+class ViewPlan:
+    """What one state shows (see the module docstring).
+
+    ``definition`` is the slip definition of the plot axes (theoretical: σ; otherwise
+    geometrical: κx and α in deg); ``lats``/``lons`` the lateral/longitudinal slips of the
+    curves (the current one first, then the reference values); ``spin_x`` the operating point's
+    spin on the spin plots (ϕ, or ϕψ for geometrical slips), 1/m; ``phi_max`` the spin sweep's
+    range (None: 10 ϕcr)."""
+
+    scenario: Scenario
+    definition: str
+    lon: float
+    lat: float
+    lats: tuple[float, ...]
+    lons: tuple[float, ...]
+    forces: tuple[float, float, float]
+    spin: bool
+    spin_x: float
+    phi_max: float | None
+    exact: bool
+    plots: tuple[PlotPlan, ...]
+    run: Any = None
+    s_bar: float | None = None
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """Every plot key the state shows, steady first, then the transient ones."""
+        return tuple(p.key for p in self.plots) + (TRANSIENT_KEYS if self.run is not None else ())
+
+
+def _steady(scn: Scenario) -> Scenario:
+    """The scenario of the steady plots (a transient's [transient] section dropped)."""
+    return scn if scn.transient is None else scn.replace(transient=None)
+
+
+def plan_view(scn: Scenario, result: Any, run: Any = None, s_bar: float | None = None) -> ViewPlan:
+    """The view plan of ``scn`` at the operating point of ``result`` (its steady solution).
+
+    With ``run`` (a :class:`~patchviz.api.TransientRun` of ``scn``) and ``s_bar`` the plan adds
+    the transient plots with their cursor at s̄ = s/2a."""
+    s = scn.slip
+    vals = s.values
+    pdef = "theoretical" if s.definition == "theoretical" else "geometrical"
+    if pdef == "theoretical":
+        lon, lat = s.sigma_x, s.sigma_y
+    else:
+        lon = vals.get("kappa_x", 0.0)
+        lat = vals.get("alpha_deg", math.degrees(vals.get("alpha", math.atan(vals.get("kappa_y", 0.0)))))
+    Fx, Fy, Mz = float(result.Fx), float(result.Fy), float(result.Mz)
+    lats = (lat, *reference_values(lat, LATERAL_REFS[pdef]))
+    lons = (lon, *reference_values(lon, LONGITUDINAL_REFS))
+    ex = scn.solve.theory == "exact"
+    spin = abs(s.phi) > 0.0 or scn.tyre.thin
+    phi_max = None
+    if spin and ex and s.definition != "geometrical" and s.phi != 0.0 and s.phi_gamma != 0.0:
+        # a swept total ϕ keeps χγ = ϕγ/ϕ; sweeps.spin_curves keeps |ϕγ| b < 1 (5.27)
+        top = 10.0 * scn.tyre.phi_cr if math.isfinite(scn.tyre.phi_cr) else 40.0
+        phi_max = min(top, max(abs(s.phi), 1e-9) * 1e3)
+    spin_x = vals.get("phi_psi", s.phi) if s.definition == "geometrical" else s.phi
+    plots = [
+        PlotPlan("friction_circle", "friction_circle", (Fx, Fy), overlay=ex),
+        PlotPlan("lateral_Fy", "lateral", (lat, Fy)),
+        PlotPlan("lateral_Mz", "lateral", (lat, Mz)),
+        PlotPlan("longitudinal_Fx", "longitudinal", (lon, Fx)),
+        PlotPlan("longitudinal_Mz", "longitudinal", (lon, Mz), overlay=ex),
+        PlotPlan("gough", "lateral", (Fy, Mz)),
+    ]
+    if spin:
+        spin_plots = [PlotPlan("spin_Fy", "spin", (spin_x, Fy)), PlotPlan("spin_Mz", "spin", (spin_x, Mz))]
+        # pure spin (Fig. 3.6): the spin plots are what the state is about
+        pure_spin = s.sigma_x == 0.0 and s.sigma_y == 0.0 and s.phi != 0.0
+        plots = spin_plots + plots if pure_spin else plots + spin_plots
+    return ViewPlan(
+        scenario=_steady(scn), definition=pdef, lon=lon, lat=lat, lats=lats, lons=lons,
+        forces=(Fx, Fy, Mz), spin=spin, spin_x=spin_x, phi_max=phi_max, exact=ex, plots=tuple(plots),
+        run=run, s_bar=s_bar,
+    )  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------------
+# the sweeps behind the plots
+class SweepCache:
+    """The last sweep of each family, reused while its key is unchanged.
+
+    A key holds what the sweep depends on: the tyre, the solver options, the slip keys the
+    family does not sweep, and the family's own parameters (curve slips, points, grid).
+    Dragging σy therefore re-sweeps only the families that depend on σy. One cache has one
+    owner (a session's render worker, one export): it is not shared between threads.
+    """
+
+    def __init__(self) -> None:
+        self._store: dict[str, tuple[Any, Any]] = {}
+        self._derived: dict[str, tuple[tuple, Any]] = {}
+
+    def get(self, name: str, key: Any, compute: Callable[[], Any]) -> Any:
+        hit = self._store.get(name)
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        value = compute()
+        self._store[name] = (key, value)
+        return value
+
+    def derived(self, name: str, sources: tuple, compute: Callable[[], Any]) -> Any:
+        """A value computed from cached objects (the aligned plot data of a family), reused
+        while the very same objects come back from :meth:`get`."""
+        hit = self._derived.get(name)
+        if hit is not None and len(hit[0]) == len(sources) and all(a is b for a, b in zip(hit[0], sources)):
+            return hit[1]
+        value = compute()
+        self._derived[name] = (sources, value)
+        return value
+
+    def clear(self) -> None:
+        self._store.clear()
+        self._derived.clear()
+
+
+_TRANSLATIONAL = frozenset({"sigma_x", "sigma_y", "kappa_x", "kappa_y", "alpha", "alpha_deg"})
+_SPIN = frozenset({"phi", "phi_gamma", "phi_psi"})
+
+
+def _key(scn: Scenario, swept: frozenset[str], params: tuple) -> tuple:
+    """A cheap, exact cache key: the frozen tyre and solver options, the unswept slip values."""
+    s, o = scn.slip, scn.solve
+    unswept = tuple(sorted((k, v) for k, v in s.values.items() if k not in swept))
+    chi = s.phi_gamma / s.phi if s.phi != 0.0 else (0.0 if s.phi_gamma == 0.0 else math.inf)
+    return (scn.tyre, o.theory, o.method, tuple(o.grid), s.definition, unswept, chi, params)
+
+
+def _grid(scn: Scenario, grid: tuple[int, int], theory: str | None = None) -> Scenario:
+    n_xi, n_eta = scn.solve.grid
+    g = (min(n_xi, grid[0]), min(n_eta, grid[1]))
+    if tuple(scn.solve.grid) == g and (theory is None or theory == scn.solve.theory):
+        return scn
+    return scn.with_solve(grid=list(g), **({} if theory is None else {"theory": theory}))
+
+
+def plot_data(
+    plan: ViewPlan,
+    quality: Quality = REST,
+    cache: SweepCache | None = None,
+    notes: list[str] | None = None,
+    around_sweeps: Callable[[], AbstractContextManager[Any]] | None = None,
+) -> dict[str, PlotData]:
+    """The plots of ``plan`` (keys in display order). A family whose sweep the scenario does not
+    admit (e.g. a spin sweep of the exact theory beyond ϕγ = 1/b) is left out, the reason
+    appended to ``notes``. ``around_sweeps`` wraps the exact theory's sweeps (the explorer gives
+    its render gate back there)."""
+    cache = cache if cache is not None else SweepCache()
+    scn = plan.scenario
+    ex = plan.exact
+    grid, n = (quality.exact_grid, quality.exact_n) if ex else (quality.grid, quality.n)
+    pscn = _grid(scn, grid)
+    cscn = _grid(scn, quality.grid, theory="classic") if ex else pscn
+    pdef, lats, lons = plan.definition, plan.lats, plan.lons
+    wrap = around_sweeps if (ex and around_sweeps is not None) else contextlib.nullcontext
+    fams: dict[str, Any] = {}
+    failed: dict[str, str] = {}
+    needed = {p.family for p in plan.plots}
+
+    def family(name: str, build: Callable[[], Any]) -> None:
+        if name not in needed:
+            return
+        try:
+            with wrap():
+                fams[name] = build()
+        except ValueError as exc:
+            failed[name] = " ".join(str(exc).split())
+
+    family("friction_circle", lambda: (
+        cache.get("fc", _key(pscn, _TRANSLATIONAL, (pdef, lats, n)),
+                  lambda: sweeps.friction_circle(pscn, lateral=lats, definition=pdef, n=n)),
+        cache.get("fc_classic", _key(cscn, _TRANSLATIONAL, (pdef, lats, quality.n)),
+                  lambda: sweeps.friction_circle(cscn, lateral=lats, definition=pdef, n=quality.n))
+        if ex else None,
+    ))  # fmt: skip
+    family("lateral", lambda: cache.get(
+        "lat", _key(pscn, _TRANSLATIONAL, (pdef, lons, n)),
+        lambda: sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=n),
+    ))  # fmt: skip
+    family("longitudinal", lambda: (
+        cache.get("lon", _key(pscn, _TRANSLATIONAL, (pdef, lats[:3], n)),
+                  lambda: sweeps.longitudinal_families(pscn, lateral=lats[:3], definition=pdef, n=n)),
+        cache.get("lon_classic", _key(cscn, _TRANSLATIONAL, (pdef, lats[:3], quality.n)),
+                  lambda: sweeps.longitudinal_families(cscn, lateral=lats[:3], definition=pdef, n=quality.n))
+        if ex else None,
+    ))  # fmt: skip
+    family("spin", lambda: cache.get(
+        "spin", _key(pscn, _SPIN, (plan.phi_max, 2 * n + 1)),
+        lambda: sweeps.spin_curves(pscn, phi_max=plan.phi_max, n=2 * n + 1),
+    ))  # fmt: skip
+    out: dict[str, PlotData] = {}
+    for p in plan.plots:
+        if p.family not in fams:
+            continue
+        f = fams[p.family]
+        if p.family == "friction_circle":
+            fam, classic = f
+        elif p.family == "lateral":
+            fam, classic = f[("lateral_Fy", "lateral_Mz", "gough").index(p.key)], None
+        elif p.family == "longitudinal":
+            i = ("longitudinal_Fx", "longitudinal_Mz").index(p.key)
+            fam, classic = f[0][i], (f[1][i] if f[1] is not None else None)
+        else:
+            fam, classic = f[("spin_Fy", "spin_Mz").index(p.key)], None
+        if p.overlay and classic is not None:
+            base = cache.derived(
+                p.key, (fam, classic), lambda fam=fam, classic=classic: overlay_base(fam, classic)
+            )
+        else:
+            base = cache.derived(p.key, (fam,), lambda fam=fam: plot_base(fam))
+        out[p.key] = with_marker(base, p.marker)
+    if notes is not None:
+        for name, why in failed.items():
+            keys = ", ".join(p.key for p in plan.plots if p.family == name)
+            notes.append(f"plots {keys}: left out ({why})")
+    if plan.run is not None:
+        out.update(transient_plot_data(plan.run, float(plan.s_bar or 0.0)))
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# transients
+def transient_plot_data(run: Any, s_bar: float) -> dict[str, PlotData]:
+    """Fx, Fy and Mz against s̄ = s/2a for every model of ``run`` (a
+    :class:`~patchviz.api.TransientRun`), the series named after their models (Ch. 4, Ch. 6),
+    the cursor at ``s_bar`` on the first model (keys "transient_Fx", "transient_Fy",
+    "transient_Mz")."""
+    a2 = 2.0 * run.scenario.tyre.a
+    x = np.asarray(run.s, dtype=float) / a2
+    models = list(run.models)
+    first = run.models[models[0]]
+    out = {}
+    for k, unit in (("Fx", "N"), ("Fy", "N"), ("Mz", "N·m")):
+        curves = tuple(Curve("s_bar", k, x, np.asarray(v[k], dtype=float), {}) for v in run.models.values())
+        fam = CurveFamily(f"transient_{k}", f"{k} ({unit}) against s̄ = s/2a", "", curves)
+        pd = make_plot_data(fam, marker=(s_bar, float(np.interp(s_bar, x, first[k]))))
+        labels = list(pd.labels)
+        for i, m in enumerate(models):
+            if i < len(labels) and i != pd.marker_series_index:
+                labels[i] = MODEL_LABELS.get(m, m)
+        if pd.marker_series_index is not None:
+            labels[pd.marker_series_index] = "current s̄"
+        out[f"transient_{k}"] = replace(pd, labels=tuple(labels), x_label="s̄ = s/2a (-)")
+    return out
