@@ -467,6 +467,78 @@ def run_classroom(
     return res
 
 
+def run_join_storm(
+    port: int, pid: int | list[int], draggers: int, joiners: int, duration: float, rate: float
+) -> dict[str, Any]:
+    """``draggers`` students drag (as in :func:`run_classroom`); one third into the drag,
+    ``joiners`` more tabs connect at once. The latencies of the draggers' moves sent while the
+    tabs join (from the first connect to the last tab's first readout) against those before it:
+    connecting must cost the others no frame over 500 ms."""
+    expected = Expected()
+    sampler = Sampler(pid)
+    students = [Student(i, expected) for i in range(draggers)]
+    late = [Student(draggers + i, expected) for i in range(joiners)]
+    res: dict[str, Any] = {"draggers": draggers, "joiners": joiners, "duration": duration, "rate": rate}
+    try:
+        for st in students:
+            st.connect(port)
+        for st in students:
+            for mu in client_mus(st.index):
+                for sy in sorted(set(sigma_path(60, 0))) + [0.1]:
+                    expected.key(mu, sy)
+        t_start = time.perf_counter() + 0.2
+        threads = [
+            threading.Thread(target=st.drag, args=(duration, rate, t_start + i / (rate * draggers)))
+            for i, st in enumerate(students)
+        ]
+        for th in threads:
+            th.start()
+        time.sleep(max(0.0, t_start + duration / 3.0 - time.perf_counter()))
+        storm: dict[str, float] = {"start": time.perf_counter()}
+        joins: list[float] = []
+        lock = threading.Lock()
+
+        def join(st: Student) -> None:
+            t0 = time.perf_counter()
+            st.connect(port)
+            with lock:
+                joins.append(time.perf_counter() - t0)
+
+        jt = [threading.Thread(target=join, args=(st,)) for st in late]
+        for th in jt:
+            th.start()
+        for th in jt:
+            th.join()
+        storm["end"] = time.perf_counter()
+        for th in threads:
+            th.join()
+        for st in students:
+            st.check_final(1.0, TIMEOUT)
+    finally:
+        for st in students + late:
+            if st.client is not None:
+                st.client.close()
+    sampler.stop()
+    during, before = [], []
+    for st in students:
+        with st.lock:
+            pairs = list(zip((t for t, _ in st.sends), st.latencies))
+        for t_send, lat in pairs:
+            if storm["start"] <= t_send <= storm["end"]:
+                during.append(lat)
+            elif t_send < storm["start"]:
+                before.append(lat)
+    res["storm_seconds"] = storm["end"] - storm["start"]
+    res["join_seconds"] = percentiles(joins)
+    res["latency_during"] = percentiles(during)
+    res["latency_before"] = percentiles(before)
+    res["verdicts"] = {
+        v: sum(1 for st in students if st.verdict == v) for v in ("correct", "stale", "lost", "wrong")
+    }
+    res["foreign"] = sum(st.foreign for st in students)
+    return res
+
+
 def run_cycles(port: int, pid: int | list[int], cycles: int, every: int = 50) -> dict[str, Any]:
     """``cycles`` connect/disconnect cycles of one client (each waits for its first readout)."""
     sampler = Sampler(pid, dt=5.0)
@@ -599,6 +671,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--front", choices=("auto", "shared", "proxy"), default="auto", help="serve --front (processes > 1)"
     )
+    ap.add_argument(
+        "--join-storm",
+        type=_bounded(int, 1, MAX_CLIENTS),
+        metavar="N",
+        help="instead: N tabs drag while N more connect at once (latency of the draggers meanwhile)",
+    )
     ap.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = ap.parse_args(argv)
     if args.processes == "auto":
@@ -611,6 +689,26 @@ def main(argv: list[str] | None = None) -> int:
         os.environ.setdefault("PATCHVIZ_HOME", home)
         port = args.port or free_port()
         server = LocalServer(port) if args.inprocess else ChildServer(port, home, args.processes, args.front)
+        if args.join_storm:
+            try:
+                storm = run_join_storm(
+                    server.port, server.pid, args.join_storm, args.join_storm, args.duration, args.rate
+                )
+            finally:
+                server.close()
+            print(
+                f"command: python benchmarks/classroom.py {' '.join(sys.argv[1:] if argv is None else argv)}"
+            )
+            print(f"server: processes {args.processes}, front {args.front}; {machine()}")
+            for k in ("latency_before", "latency_during", "join_seconds"):
+                p = storm[k]
+                scale = 1.0 if k == "join_seconds" else 1000.0
+                unit = "s" if k == "join_seconds" else "ms"
+                print(f"  {k:16s} n {p['n']:5d}  p50 {p['p50'] * scale:8.1f}  p95 {p['p95'] * scale:8.1f}  "
+                      f"max {p['max'] * scale:8.1f} {unit}")  # fmt: skip
+            print(f"  storm {storm['storm_seconds']:.2f} s; final states {storm['verdicts']}; "
+                  f"foreign readouts {storm['foreign']}")  # fmt: skip
+            return 0
         try:
             res = run_classroom(server.port, server.pid, args.clients, args.duration, args.rate)
             cyc = run_cycles(server.port, server.pid, args.cycles) if args.cycles else None

@@ -208,8 +208,8 @@ class ClientSession:
         """Make ``state`` the tab's state and show it on every control (a control whose browser
         change is still being handled keeps the browser's value)."""
         with self.lock:
-            self.state = state
             self.widgets.read_back(state)
+            self.state = state
             self._title.content = self._title_md()
             self._note.content = self._note_md()
 
@@ -350,10 +350,10 @@ class ClientSession:
             except (ValueError, OSError) as exc:
                 self.notify_error("Preset not loaded", exc)
                 return
-            self.set_state(self.state.with_scenario(scn))
             self.transient.sync_from(scn)
             self._set_camera()
-            self.submit(False)
+            self.set_state(self.state.with_scenario(scn))
+            self.submit(False)  # at once: whoever sees the new state sees its frame pending
 
     def _on_save(self, event: viser.GuiEvent) -> None:
         name = str(self.h["preset_name"].value)
