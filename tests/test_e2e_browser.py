@@ -218,7 +218,7 @@ def test_explorer_in_headless_chromium(tmp_path: Path) -> None:
                 serial0 = session.last_rendered_serial
 
                 # Readout, as the page shows it.
-                fy_cell = page.locator('tr:has(td:text-is("Fy")) td').nth(1)
+                fy_cell = page.locator('td:text-is("Fy") + td')
                 page.wait_for_function(
                     "el => el.innerText.trim().endsWith('N')",
                     arg=fy_cell.element_handle(),

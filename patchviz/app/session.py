@@ -60,9 +60,21 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 COARSE_GRID = (50, 16)
+MAIN_PANEL_WIDTH = 380  # px: the readouts and the controls, docked right
+PLOT_PANEL_WIDTH = 380  # px: the plots and the legend, docked left of the 3-D view
+PLOT_ASPECT = 1.6  # width/height of a plot: two fit one above the other in 720 px
 BUSY_GRID = (24, 8)  # the interactive grid while many clients wait for the render gate
 PLOT_INTERVAL = 0.1  # s: plots refresh at most ~10 times a second while a slider moves
 EQUATION_DIR = Path(__file__).resolve().parents[1] / "static" / "equations"
+_KEY_SCOPE_JS = (
+    "if(!window.__pvKeys){window.__pvKeys=1;document.body.addEventListener('keydown',function(e){"
+    "var t=e.target;if(e.key&&e.key.indexOf('Arrow')===0&&t&&t.closest&&"
+    "t.closest('[role=slider],[role=combobox],[role=tab],input,textarea,select'))e.stopPropagation();});}"
+)
+KEY_SCOPE_HTML = (
+    '<img alt="" style="display:none" src="data:image/gif;base64,R0lGODlhAQABAAAAACw=" '
+    f'onerror="{_KEY_SCOPE_JS}" onload="{_KEY_SCOPE_JS}">'
+)
 
 
 @dataclass(frozen=True)
@@ -260,20 +272,39 @@ class ClientSession:
         self.widgets = ControlWidgets(gui, self._on_control)
         st = self.state
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        # the layout for a lecture hall: the plots and the legend in a panel docked left of the
+        # 3-D view, the readouts and the controls in the main panel docked right
+        with contextlib.suppress(Exception):  # a viser without dockable panels: one panel
+            gui.main_panel.dock_right()
+            gui.main_panel.set_width(MAIN_PANEL_WIDTH)
+        self._view_panel = None
+        with contextlib.suppress(Exception):
+            self._view_panel = gui.add_panel()
+        with (
+            self._view_panel.add_tab("Plots", viser.Icon.CHART_LINE)
+            if self._view_panel
+            else contextlib.nullcontext()
+        ):
+            self._legend = gui.add_html("")
+            self._colorbar = gui.add_image(np.zeros((24, 256, 4), dtype=np.uint8))
+            self._colorbar_ticks = gui.add_markdown("")
+            self._factors = gui.add_markdown("")
+            self._build_plots()
+        if self._view_panel is not None:
+            self._view_panel.dock_left()
+            self._view_panel.set_width(PLOT_PANEL_WIDTH)
+        # arrow keys on a focused slider move the slider, never the 3-D camera: viser's camera
+        # listens on the document for arrow keys unless the target is an <input>, and a slider
+        # thumb is a <div role="slider">; this stops those keys at <body>, after the slider
+        # (React, inside <body>) has handled them and before the camera (on the document) does
+        gui.add_html(KEY_SCOPE_HTML)
         self._title = gui.add_markdown(self._title_md())
         self._readout = gui.add_html(self._readout_html(None))
-        self._legend = gui.add_html("")
-        self._colorbar = gui.add_image(np.zeros((24, 256, 4), dtype=np.uint8))
-        self._colorbar_ticks = gui.add_markdown("")
-        self._factors = gui.add_markdown("")
         tabs = gui.add_tab_group()
         h = self.widgets.h
 
         with tabs.add_tab("Explore", viser.Icon.ADJUSTMENTS):
             self.widgets.build("Explore", st)
-            self._plot_folder = gui.add_folder("Plots")
-            with self._plot_folder:
-                self._build_plots()
             h["reset"] = gui.add_button("Reset", icon=viser.Icon.REFRESH)
         with tabs.add_tab("Tyre", viser.Icon.CIRCLE):
             self.widgets.build("Tyre", st)
@@ -308,7 +339,7 @@ class ClientSession:
                 "y": {"auto": False, "range": (-1.0, 1.0)},
             }
             self._plots[key] = gui.add_uplot(
-                data=empty, series=({"label": "x"}, {"label": "y"}), aspect=1.3, scales=scales,
+                data=empty, series=({"label": "x"}, {"label": "y"}), aspect=PLOT_ASPECT, scales=scales,
                 visible=not key.startswith("spin"),
             )  # fmt: skip
 
@@ -529,39 +560,43 @@ class ClientSession:
         return "\n\n".join(parts)
 
     def _readout_html(self, r: Any, scn: Scenario | None = None) -> str:
+        """The readouts, compact: the key five (forces, moment, Ft/μFz, adhesion) large in two
+        columns, then the rest in two columns, then the route and the solver's notes."""
         if r is None:
             return "<div>solving…</div>"
         p = r.params
-        rows = [
+        key = [
             ("Fx", _fmt(float(r.Fx), "N")), ("Fy", _fmt(float(r.Fy), "N")), ("Mz", _fmt(float(r.Mz), "N·m")),
             ("Ft/μFz", _fmt(float(r.Ft_over_muFz), "", 3)),
             ("adhesion", f"{100 * float(r.adhesion_fraction):.1f} % of area"),
-            ("λad (centre)", _fmt(float(r.adhesion_length()) * 1000.0, "mm", 3)),
             ("trail tp", _fmt(float(r.trail) * 1000.0, "mm", 3)),
+        ]  # fmt: skip
+        more = [
+            ("λad (centre)", _fmt(float(r.adhesion_length()) * 1000.0, "mm", 3)),
             ("σcr", _fmt(p.sigma_cr, "", 3)), ("ϕcr", _fmt(p.phi_cr, "1/m", 3)),
-            ("route", f"{html.escape(r.method.replace('_', ' '))} ({html.escape(r.model)})"),
         ]  # fmt: skip
         if scn is not None:
             s = scn.slip
-            gamma = scene_camber(scn)
-            rows[-1:-1] = [
-                ("theory", html.escape(THEORY_LABELS.get(scn.solve.theory, scn.solve.theory))),
-                ("ϕγ camber spin", _fmt(s.phi_gamma, "1/m")), ("ϕψ turn spin", _fmt(s.phi_psi, "1/m")),
-                ("γ camber", _fmt(math.degrees(gamma), "°", 3)),
-            ]  # fmt: skip
+            more.append(("theory", html.escape(THEORY_LABELS.get(scn.solve.theory, scn.solve.theory))))
+            if scn.solve.theory == "exact" or s.phi_gamma != 0.0:
+                more += [
+                    ("ϕγ camber spin", _fmt(s.phi_gamma, "1/m")),
+                    ("ϕψ turn spin", _fmt(s.phi_psi, "1/m")),
+                    ("γ camber", _fmt(math.degrees(scene_camber(scn)), "°", 3)),
+                ]
             c = exact.cambering_centre(s.phi_gamma)
             if scn.solve.theory == "exact" and c is not None:
-                rows.insert(-1, ("Cγ at y", _fmt(float(c[1]), "m", 3)))
-        cells = "".join(
-            f'<tr><td style="padding:1px 8px 1px 0;color:#555">{k}</td><td style="text-align:right;'
-            f'font-variant-numeric:tabular-nums"><b>{v}</b></td></tr>'
-            for k, v in rows
-        )
+                more.append(("Cγ at y", _fmt(float(c[1]), "m", 3)))
+        route = f"{html.escape(r.method.replace('_', ' '))} ({html.escape(r.model)})"
         notes = "".join(  # what the solver decided, e.g. the ellipse condition of Sect. 5.1.3.2
             f'<div style="font-size:0.8em;color:#8a4b00">{html.escape(n)}</div>'
             for n in getattr(r, "notes", ())
         )
-        return f'<table style="font-size:0.9em;width:100%">{cells}</table>{notes}'
+        return (
+            _pairs(key, "1.0em")
+            + _pairs(more, "0.82em")
+            + f'<div style="font-size:0.8em;color:#555">route <b>{route}</b></div>{notes}'
+        )
 
     def _equations_md(self, r: Any) -> str:
         p = r.params
@@ -577,6 +612,17 @@ class ClientSession:
         for path in paths:
             lines += [f"![{path.stem}]({path.name})", ""]
         return "\n".join(lines)
+
+
+def _pairs(rows: list[tuple[str, str]], size: str) -> str:
+    """(label, value) pairs as a table of two pairs per row (label grey, value bold, right)."""
+    cells = [
+        f'<td style="padding:0 4px 0 0;color:#555;white-space:nowrap">{k}</td><td style="text-align:right;'
+        f'padding:0 10px 0 0;font-variant-numeric:tabular-nums;white-space:nowrap"><b>{v}</b></td>'
+        for k, v in rows
+    ]
+    trs = "".join(f"<tr>{''.join(cells[i : i + 2])}</tr>" for i in range(0, len(cells), 2))
+    return f'<table style="font-size:{size};width:100%;border-collapse:collapse">{trs}</table>'
 
 
 def write_uplot(handle: Any, pd: PlotData, sigs: dict[str, Any], key: str, highlight: bool = True) -> None:
