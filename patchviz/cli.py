@@ -7,8 +7,8 @@ on stderr.
 
 ``patchviz serve [--host 127.0.0.1] [--port 8080] [--preset SCENARIO] [--processes auto|N]``
 starts the browser explorer (:mod:`patchviz.explorer`; with N > 1 processes behind one address,
-:mod:`patchviz.app.pool`); ``patchviz`` without arguments is ``patchviz serve`` on the embedded
-default scenario.
+:mod:`patchviz.app.pool`); ``patchviz`` without a command is ``patchviz serve`` and takes every
+``serve`` option (``patchviz --port 8123`` is ``patchviz serve --port 8123``).
 
 ``patchviz export SCENARIO --out DIR [--formats png,svg,glb,csv,json,toml,html] [--zip]`` writes
 what the explorer's export control writes, without a browser (the 3D view drawn with
@@ -76,7 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="patchviz",
         description="Brush-tyre contact-patch mechanics after L. Romano, Advanced Brush Tyre Modelling "
-        "(Springer 2022). Without a command: open the explorer on the default scenario.",
+        "(Springer 2022). Without a command: 'patchviz serve', which takes every serve option "
+        "(e.g. 'patchviz --port 8123 --preset presets/fig_3_5.toml'; see 'patchviz serve --help').",
     )
     parser.add_argument("--version", action="version", version=f"patchviz {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -491,21 +492,29 @@ def _cmd_figures(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _cmd_default() -> int:
-    return _cmd_serve(
-        argparse.Namespace(host="127.0.0.1", port=8080, preset="default", processes=1, front="auto")
-    )
+_TOP_LEVEL_FLAGS = ("-h", "--help", "--version")
+
+
+def with_default_command(argv: Sequence[str]) -> list[str]:
+    """``argv`` with ``serve`` put in front when it names no command: nothing at all, or a first
+    argument that is an option other than the top-level ``--help`` / ``--version`` (so
+    ``patchviz --port 8123`` is ``patchviz serve --port 8123``)."""
+    args = list(argv)
+    if not args:
+        return ["serve"]
+    first = args[0]
+    if first.startswith("-") and first.split("=", 1)[0] not in _TOP_LEVEL_FLAGS:
+        return ["serve", *args]
+    return args
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``patchviz`` console script; returns the exit status."""
     parser = build_parser()
     try:
-        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+        args = parser.parse_args(with_default_command(sys.argv[1:] if argv is None else argv))
     except SystemExit as e:  # --help, --version, usage errors
         return e.code if isinstance(e.code, int) else (EXIT_OK if e.code is None else EXIT_USAGE)
-    if args.command is None:
-        return _cmd_default()
     return args.func(args)
 
 

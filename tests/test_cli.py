@@ -214,6 +214,80 @@ def test_no_arguments_serves_the_default_scenario(capsys, monkeypatch):
     assert rc == 0 and calls[-1][1:] == ("0.0.0.0", 8123)
 
 
+SERVE_ARGV = [
+    ["--port", "8123"],
+    ["--host", "0.0.0.0", "--port", "9000", "--processes", "2", "--front", "proxy"],
+    ["--preset", "presets/fig_3_5.toml", "--processes", "auto"],
+    ["--port=8124", "--shared-port"],
+    ["--processes", "1", "--host", "::1"],
+]
+
+
+@pytest.mark.parametrize("argv", SERVE_ARGV, ids=[" ".join(a) for a in SERVE_ARGV])
+def test_bare_patchviz_takes_every_serve_option(argv):
+    parser = cli.build_parser()
+    bare = parser.parse_args(cli.with_default_command(argv))
+    served = parser.parse_args(["serve", *argv])
+    assert bare.command == "serve" and bare.func is cli._cmd_serve
+    assert vars(bare) == vars(served)
+
+
+def test_every_serve_option_is_reachable_without_the_command():
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    serve_flags = {f for a in sub.choices["serve"]._actions for f in a.option_strings} - {"-h", "--help"}
+    assert serve_flags == {"--host", "--port", "--preset", "--processes", "--front", "--shared-port"}
+    for flag in serve_flags:
+        assert cli.with_default_command([flag])[:2] == ["serve", flag]
+    # the top-level options and the commands are left alone
+    for argv in (["--version"], ["--help"], ["-h"], ["solve", "default"], ["serve", "--port", "1"]):
+        assert cli.with_default_command(argv) == argv
+    assert cli.with_default_command([]) == ["serve"]
+
+
+def test_bare_patchviz_with_serve_options_serves(capsys, monkeypatch):
+    import patchviz.explorer
+
+    calls = []
+    monkeypatch.setattr(
+        patchviz.explorer, "serve", lambda scn, host, port: calls.append((scn, host, port)) or 0
+    )
+    rc, out, err = run(capsys, "--port", "8123")
+    assert rc == 0, err
+    ((scn, host, port),) = calls
+    assert (host, port) == ("127.0.0.1", 8123) and scn.title.startswith("Default: Table 6.1 tyre")
+    preset = "presets/fig_3_5.toml" if Path("presets/fig_3_5.toml").exists() else "default"
+    rc, out, err = run(capsys, "--host", "0.0.0.0", "--port", "8125", "--processes", "1", "--preset", preset)
+    assert rc == 0, err
+    assert calls[-1][1:] == ("0.0.0.0", 8125)
+    if preset != "default":
+        assert calls[-1][0].meta["reference"] == "Fig. 3.5"
+
+
+def test_bare_patchviz_passes_processes_to_the_pool(capsys, monkeypatch):
+    import patchviz.app.pool as pool
+
+    calls = []
+    monkeypatch.setattr(pool, "serve_pool", lambda preset, **kw: calls.append((preset, kw)) or 0)
+    rc, out, err = run(capsys, "--processes", "3", "--front", "proxy", "--port", "8126")
+    assert rc == 0, err
+    assert calls == [("default", {"host": "127.0.0.1", "port": 8126, "processes": 3, "front": "proxy"})]
+
+
+@pytest.mark.parametrize(
+    "argv, parts",
+    [
+        (["--port", "0"], ("--port", "out of range", "1-65535")),
+        (["--processes", "many"], ("--processes", "auto")),
+        (["--front", "pipe"], ("--front", "invalid choice")),
+        (["--colour", "red"], ("unrecognized arguments", "--colour")),
+    ],
+)
+def test_bare_patchviz_reports_bad_serve_options(capsys, argv, parts):
+    rc, out, err = run(capsys, *argv)
+    assert_one_error_line(rc, out, err, *parts)
+
+
 def test_version(capsys):
     rc, out, err = run(capsys, "--version")
     assert rc == 0 and out.strip() == f"patchviz {patchviz.__version__}"
