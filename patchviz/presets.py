@@ -15,10 +15,11 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
-from .scenario import Scenario, dumps_scenario, load_scenario
+from .scenario import Scenario, dumps_scenario, load_scenario, read_scenario_dict
 
 MAX_NAME = 64
 MAX_USER_PRESETS = 500
+MAX_TITLE = 120  # characters of a title shown in a menu
 _NAME_RE = re.compile(r"[^A-Za-z0-9_\-]+")
 _RESERVED = frozenset(
     ["CON", "PRN", "AUX", "NUL"] + [f"COM{i}" for i in range(10)] + [f"LPT{i}" for i in range(10)]
@@ -115,6 +116,39 @@ def list_presets(extra_dirs: tuple[Path, ...] = ()) -> list[PresetEntry]:
     udir = user_preset_dir()
     if udir.is_dir():
         out += [PresetEntry(f"user: {p.stem}", p, user=True) for p in sorted(udir.glob("*.toml"))]
+    return out
+
+
+def preset_title(entry: PresetEntry) -> str:
+    """The menu title of a preset: its ``meta.title`` on one line (at most MAX_TITLE characters),
+    prefixed with "user: " for the user's own; the file's name when the file has no title or
+    cannot be read (a listing never fails on one bad file)."""
+    try:
+        meta = read_scenario_dict(entry.path).get("meta", {})
+        title = meta.get("title") if isinstance(meta, dict) else None
+    except ValueError:
+        title = None
+    text = " ".join(title.split()) if isinstance(title, str) else ""
+    if len(text) > MAX_TITLE:
+        text = text[: MAX_TITLE - 1].rstrip() + "…"
+    if not text:
+        return entry.label
+    return f"user: {text}" if entry.user else text
+
+
+def preset_titles(extra_dirs: tuple[Path, ...] = ()) -> list[tuple[str, str]]:
+    """(name, title) of every preset of :func:`list_presets`, in its order: ``name`` is the
+    entry's ``label`` (e.g. "fig_3_5", "user: mine"), ``title`` its :func:`preset_title`
+    (e.g. "Fig. 3.5: lateral stress in pure spin, ϕ = 15 1/m"). Titles are unique: a title
+    that repeats an earlier one gets its name in brackets."""
+    out: list[tuple[str, str]] = []
+    seen: set[str] = set()
+    for entry in list_presets(extra_dirs):
+        title = preset_title(entry)
+        if title in seen:
+            title = f"{title} ({entry.label})"
+        seen.add(title)
+        out.append((entry.label, title))
     return out
 
 

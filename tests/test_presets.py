@@ -302,3 +302,36 @@ def test_fig_3_7_operating_point():
     assert float(r.Fy) == pytest.approx(2944.4, abs=0.1)
     assert float(r.Mz) == pytest.approx(-2.78, abs=0.01)
     assert float(r.adhesion_fraction) == pytest.approx(1.0 / 3.0, rel=1e-12)  # ξS/2a (3.48)
+
+
+# ------------------------------------------------------------------------ titles for the preset menu
+def test_preset_titles_are_the_meta_titles(monkeypatch, tmp_path):
+    from patchviz.presets import list_presets, preset_titles
+
+    monkeypatch.setenv("PATCHVIZ_HOME", str(tmp_path))
+    pairs = preset_titles()
+    assert [n for n, _ in pairs] == [e.label for e in list_presets()]
+    assert pairs[0] == ("default", "Default: Table 6.1 tyre, pure lateral slip")
+    for (name, title), entry in zip(pairs, list_presets()):
+        assert title == load_scenario(entry.path).meta["title"]
+        assert title != name and not re.fullmatch(r"[a-z0-9_]+", title)
+    assert dict(pairs)["fig_3_5"].startswith("Fig. 3.5: ")
+    assert len({t for _, t in pairs}) == len(pairs)
+
+
+def test_preset_titles_of_user_presets(monkeypatch, tmp_path):
+    from patchviz.presets import MAX_TITLE, preset_titles, save_user_preset, user_preset_dir
+
+    monkeypatch.setenv("PATCHVIZ_HOME", str(tmp_path))
+    scn = load_scenario(ROOT / "presets" / "fig_3_5.toml")
+    save_user_preset(scn, "mine")
+    save_user_preset(scn, "again")  # the same title twice: the second gets its name
+    save_user_preset(scn.with_meta(title="  a\ntitle  " + "x" * 300), "long")
+    (user_preset_dir() / "broken.toml").write_text("schema_version = [", encoding="utf-8")
+    save_user_preset(scn.with_overrides(["meta.title="]), "untitled")
+    titles = dict(preset_titles())
+    assert titles["user: again"] == "user: " + scn.meta["title"]
+    assert titles["user: mine"] == f"user: {scn.meta['title']} (user: mine)"
+    assert titles["user: long"].startswith("user: a title xxx") and titles["user: long"].endswith("…")
+    assert len(titles["user: long"]) == len("user: ") + MAX_TITLE
+    assert titles["user: broken"] == "user: broken" and titles["user: untitled"] == "user: untitled"
