@@ -155,4 +155,4 @@ def test_chapter_5_preset_notes_quote_what_patchviz_computes(name: str, values: 
     got = (float(e.Fx), float(e.Fy), float(e.Mz), float(c.Fx), float(c.Fy), float(c.Mz))
     for v, g in zip(values, got):
         assert g == pytest.approx(v, abs=0.6 if abs(v) > 100 else 0.06)
-        assert (f"{v:.0f} N" if abs(v) > 100 else f"{v:.1f} N m") in scn.meta["note"]
+        assert (f"{v:.0f} N" if abs(v) > 100 else f"{v:.1f} N·m") in scn.meta["note"]

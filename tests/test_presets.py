@@ -335,3 +335,33 @@ def test_preset_titles_of_user_presets(monkeypatch, tmp_path):
     assert titles["user: long"].startswith("user: a title xxx") and titles["user: long"].endswith("…")
     assert len(titles["user: long"]) == len("user: ") + MAX_TITLE
     assert titles["user: broken"] == "user: broken" and titles["user: untitled"] == "user: untitled"
+
+
+# ------------------------------------------------------------------------ symbols, not ASCII names
+# ASCII spellings of the book's symbols that a student should never read in a title, description
+# or note: the Greek letters with their subscripts (σy, ϕγ, χγ, μFz), ∞, powers and units.
+ASCII_SYMBOLS = re.compile(
+    r"\b(?:sigma|phi|chi|mu|kappa|alpha|gamma|eps|epsilon|lambda|psi|delta|theta|xi|eta)(?:_\w+|x|y|cr)?\b"
+    r"|\bmuFz\b|\bC_(?:sigma|phi|M\w*)\b|\bN m\b|N/m\^\d|\w\^\d|\b\d+(?:\.\d+)?e[+-]?\d+\b|<=|>="
+    r"|=\s*-?inf\b|\(inf\)"
+)
+
+
+@pytest.mark.parametrize("path", PRESETS, ids=_ids(PRESETS))
+def test_preset_texts_use_symbols_not_ascii_names(path):
+    scn = load_scenario(path)
+    for key in ("title", "description", "note"):
+        text = scn.meta.get(key, "")
+        hits = [m.group(0) for m in ASCII_SYMBOLS.finditer(text)]
+        assert not hits, f"{path.name}: meta.{key} spells {hits} in ASCII; write σy, ϕγ, χγ, μFz, N·m, 10⁵, ∞"
+        # a minus sign, not a hyphen, before a number (e.g. Mz = −22.2 N·m)
+        assert not re.search(r"= -\d", text), f"{path.name}: meta.{key} has '= -<number>'; use '−'"
+
+
+def test_ascii_symbol_scan_catches_the_old_spellings():
+    for bad in ("sigma_y = 0.1", "mu Fz", "muFz", "chi_gamma = 0.9", "phi = 3", "52.6 N m", "3e4 N",
+                "k = 2.67e7 N/m^3", "a^2 <= b", "mu = inf", "C_sigma", "sigmay", "phi_cr"):  # fmt: skip
+        assert ASCII_SYMBOLS.search(bad), bad
+    for good in ("σy = 0.1", "μFz", "χγ = 0.9", "ϕ = 3 1/m", "52.6 N·m", "3·10⁴ N", "a² ≤ b", "μ = ∞",
+                 "Table 6.1", "Fig. 5.3", "much", "multiple", "etc.", "chief"):  # fmt: skip
+        assert not ASCII_SYMBOLS.search(good), good
