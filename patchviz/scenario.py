@@ -957,16 +957,17 @@ def parse_scenario_bytes(data: bytes | str, fmt: str, name: str = "<scenario>") 
     return obj
 
 
-def read_scenario_dict(path: str | os.PathLike) -> dict[str, Any]:
-    """The raw schema dict of a TOML or JSON file of at most 1 MB (not yet validated)."""
+def read_scenario_dict(path: str | os.PathLike, kind: str = "scenario") -> dict[str, Any]:
+    """The raw schema dict of a TOML or JSON file of at most 1 MB (not yet validated); ``kind``
+    names the file in error messages ("scenario", "lesson")."""
     p = Path(path)
     fmt = _format_of(p)
     try:
         st = p.stat()
     except (OSError, ValueError) as e:  # ValueError: a NUL character in the path
-        raise ValueError(f"{p}: cannot read scenario file: {getattr(e, 'strerror', None) or e}") from None
+        raise ValueError(f"{p}: cannot read {kind} file: {getattr(e, 'strerror', None) or e}") from None
     if not stat.S_ISREG(st.st_mode):  # a directory, a FIFO (would block), a device
-        raise ValueError(f"{p}: cannot read scenario file: not a regular file")
+        raise ValueError(f"{p}: cannot read {kind} file: not a regular file")
     if st.st_size > MAX_FILE_BYTES:
         raise ValueError(
             f"{p}: file too large ({st.st_size} bytes); valid: at most 1 MB ({MAX_FILE_BYTES} bytes)"
@@ -975,7 +976,7 @@ def read_scenario_dict(path: str | os.PathLike) -> dict[str, Any]:
         with open(p, "rb") as f:
             data = f.read(MAX_FILE_BYTES + 1)
     except OSError as e:
-        raise ValueError(f"{p}: cannot read scenario file: {e.strerror or e}") from None
+        raise ValueError(f"{p}: cannot read {kind} file: {e.strerror or e}") from None
     if len(data) > MAX_FILE_BYTES:
         raise ValueError(f"{p}: file too large (> {MAX_FILE_BYTES} bytes); valid: at most 1 MB")
     return parse_scenario_bytes(data, fmt, str(p))
