@@ -70,7 +70,7 @@ CASES = [
     ("junk.json", b"\x89PNG\r\n\x1a\n" + os.urandom(512), ["not"]),
     ("nul.toml", GOOD_TOML.encode() + b"\x00", ["NUL"]),
     ("utf16.json", GOOD_JSON.encode("utf-16"), ["UTF-8"]),
-    ("latin1.toml", GOOD_TOML.replace("Table", "T\u00e4ble").encode("latin-1"), ["UTF-8"]),
+    ("latin1.toml", GOOD_TOML.replace("Table", "T\u00e4ble").encode("latin-1", "replace"), ["UTF-8"]),
     # oversized
     ("big.toml", GOOD_TOML + "#" + "x" * M, ["too large", "1 MB"]),
     ("big.json", " " * (M + 1) + "{}", ["too large", "1 MB"]),
