@@ -19,6 +19,8 @@ from patchviz.viz.scene import (
     CAMBER_CENTRE_NEAR_FRAC,
     DisplayOptions,
     build_patch_scene,
+    camber_given,
+    camber_readout,
     scene_to_trimesh,
     wheel_frame,
 )
@@ -176,7 +178,10 @@ def test_wheel_tilted_by_gamma_and_turned_by_alpha(res, gamma, alpha_sy):
 def test_wheel_camber_from_the_exact_result_and_unreachable_camber(res):
     s = build_patch_scene(res["rect"])  # exact: γ = arcsin(ϕγ Rr/(1 − εγ)) (1.12b)
     assert s.info["wheel_gamma"] == pytest.approx(math.asin(3.0 * 0.3))
-    assert "/patch/labels/wheel" in s.labels and "γ = 64.2°" in s.labels["/patch/labels/wheel"].text
+    # the spins alone do not fix γ: the label gives the camber ratio χγ = ϕγ/ϕ (1.8)
+    assert "/patch/labels/wheel" in s.labels and "χγ = 0.9," in s.labels["/patch/labels/wheel"].text
+    assert "γ =" not in s.labels["/patch/labels/wheel"].text.replace("χγ =", "")
+    assert s.info["wheel_gamma_shown"] is False
     # ϕγ = 10 1/m with Rr = 0.3 m: |ϕγ Rr| > 1, no wheel can give it: no wheel drawn
     near = build_patch_scene(res["near"])
     assert "/patch/wheel/rim" not in near.lines and near.info["wheel"].startswith("not drawn")
@@ -221,3 +226,74 @@ def test_overlay_plot_data_exact_against_classic():
     assert len(dashed) == 3 and all("(classic)" in s["label"] for s in dashed)
     assert all(np.all(np.isfinite(a) | np.isnan(a)) for a in kw["data"])
     assert make_plot_data(fam(1.0)).styles == ("solid",) * 3
+
+
+# ---------------------------------------------------------------------- γ only where the scenario fixes it
+def _fig_5_3(**tyre):
+    import pathlib
+
+    from patchviz.scenario import load_scenario
+
+    scn = load_scenario(pathlib.Path(__file__).resolve().parents[1] / "presets" / "fig_5_3.toml")
+    return scn.with_tyre(**tyre) if tyre else scn
+
+
+def _wheel_label(scene) -> str:
+    return scene.labels["/patch/labels/wheel"].text
+
+
+def test_fig_5_3_shows_the_camber_ratio_not_a_camber_angle():
+    scn = _fig_5_3().with_solve(grid=[30, 10])  # the book gives ϕγ = 3, ϕψ = 0.333 1/m, χγ = 0.9
+    assert not camber_given(scn)
+    r = api.solve(scn)
+    text = _wheel_label(build_patch_scene(r, scenario=scn))
+    assert "χγ = 0.9," in text and "64.2" not in text and "α = 3.01°" in text
+    rows = camber_readout(scn)
+    labels = [k for k, _, _ in rows]
+    assert labels == ["ϕγ camber spin", "ϕψ turn spin", "χγ camber ratio"]
+    assert rows[2][1] == pytest.approx(3.0 / 3.333) and rows[2][2] == ""
+    # a classic solve of the same scenario keeps only the total spin; the scenario still knows χγ
+    c = api.solve(scn.with_solve(theory="classic"))
+    assert "χγ = 0.9," in _wheel_label(build_patch_scene(c, scenario=scn.with_solve(theory="classic")))
+
+
+@pytest.mark.parametrize("tyre, shown", [({"Rr": 0.3}, False), ({"eps_gamma": 0.0}, False),
+                                         ({"Rr": 0.3, "eps_gamma": 0.0}, True),
+                                         ({"Rr": 0.2, "eps_gamma": 0.2}, True)])  # fmt: skip
+def test_camber_angle_shown_when_rr_and_eps_gamma_are_given(tyre, shown):
+    scn = _fig_5_3(**tyre).with_solve(grid=[30, 10])
+    assert camber_given(scn) is shown
+    gamma = math.degrees(math.asin(3.0 * scn.tyre.Rr / (1.0 - scn.tyre.eps_gamma)))  # (1.12b)
+    s = build_patch_scene(api.solve(scn), scenario=scn)
+    assert s.info["wheel_gamma_shown"] is shown
+    assert s.info["wheel_gamma"] == pytest.approx(math.radians(gamma))
+    rows = {k: v for k, v, _ in camber_readout(scn)}
+    if shown:
+        assert f"γ = {gamma:.3g}°" in _wheel_label(s) and "χγ" not in _wheel_label(s)
+        assert rows["γ camber"] == pytest.approx(gamma)
+    else:
+        assert "χγ = 0.9," in _wheel_label(s) and "γ camber" not in rows
+
+
+def test_geometrical_slips_give_the_camber_angle_itself():
+    scn = scenario_from_dict(
+        {
+            "schema_version": 1,
+            "tyre": {"shape": "rectangular", "a": A, "b": B, "Fz": 3000.0, "mu": 1.0, "C_sigma": 3.0e4},
+            "slip": {"kappa_x": 0.0, "alpha_deg": 2.0, "gamma_deg": 4.0},
+            "solve": {"grid": [30, 10]},
+        }
+    )
+    assert camber_given(scn)
+    s = build_patch_scene(api.solve(scn), scenario=scn)
+    assert "γ = 4°" in _wheel_label(s) and "α = 2°" in _wheel_label(s)
+    rows = {k: v for k, v, _ in camber_readout(scn)}
+    assert rows["γ camber"] == pytest.approx(4.0) and rows["χγ camber ratio"] == pytest.approx(1.0)
+    # without camber spin there is no camber ratio; γ = 0 is still a given geometrical slip
+    flat = scn.with_slip("geometrical", kappa_x=0.0, alpha_deg=2.0)
+    assert [k for k, _, _ in camber_readout(flat)] == ["ϕγ camber spin", "ϕψ turn spin", "γ camber"]
+
+
+def test_an_explicit_camber_is_shown_as_before(res):
+    s = build_patch_scene(res["classic"], camber=0.3)
+    assert s.info["wheel_gamma_shown"] is True and f"γ = {math.degrees(0.3):.3g}°" in _wheel_label(s)

@@ -31,6 +31,8 @@ from . import colors
 if TYPE_CHECKING:  # pragma: no cover
     import trimesh
 
+    from ..scenario import Scenario
+
 QUANTITIES = ("qt", "qx", "qy")
 QUANTITY_TITLES = {"qt": "|qt|", "qx": "qx", "qy": "qy"}
 
@@ -639,6 +641,44 @@ def wheel_pose(params: TyreParams, sigma_x: float, sigma_y: float, phi_gamma: fl
     return WheelPose(gamma, alpha)
 
 
+def camber_given(scn: Scenario) -> bool:
+    """Whether the scenario fixes the camber angle γ: geometrical slips (γ is one of them, 0 when
+    left out), or a [tyre] table that gives both Rr and εγ (eps_gamma), which turn the camber spin ϕγ into
+    γ = arcsin(ϕγ Rr/(1 − εγ)) (1.12b). A scenario with only spins (the book's Figs. 5.2-5.4
+    give ϕγ, ϕψ and χγ) leaves γ open: the default Rr = 0.3 m is no statement about the wheel."""
+    if scn.slip.definition == "geometrical":
+        return True
+    spec = scn.tyre_spec or {}
+    return "Rr" in spec and "eps_gamma" in spec
+
+
+def camber_ratio(phi_gamma: float, phi_psi: float) -> float | None:
+    """The camber ratio χγ = ϕγ/ϕ (1.8), None without spin (ϕ = ϕγ + ϕψ = 0) or camber spin."""
+    phi = float(phi_gamma) + float(phi_psi)
+    if phi == 0.0 or phi_gamma == 0.0 or not math.isfinite(phi):
+        return None
+    return float(phi_gamma) / phi
+
+
+def camber_readout(scn: Scenario) -> list[tuple[str, float, str]]:
+    """The spin rows of the readout as (label, value, unit): the camber spin ϕγ and the turn
+    spin ϕψ (1/m), the camber ratio χγ = ϕγ/ϕ (1.8) when there is camber spin, and the camber
+    angle γ (deg, (1.12b)) only when :func:`camber_given` (and some wheel can give ϕγ)."""
+    s = scn.slip
+    rows: list[tuple[str, float, str]] = [
+        ("ϕγ camber spin", float(s.phi_gamma), "1/m"),
+        ("ϕψ turn spin", float(s.phi_psi), "1/m"),
+    ]
+    chi = camber_ratio(s.phi_gamma, s.phi_psi)
+    if chi is not None:
+        rows.append(("χγ camber ratio", chi, ""))
+    if camber_given(scn):
+        g = wheel_pose(scn.tyre, s.sigma_x, s.sigma_y, s.phi_gamma).gamma
+        if g is not None:
+            rows.append(("γ camber", math.degrees(g), "°"))
+    return rows
+
+
 def wheel_frame(gamma: float, alpha: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Unit vectors of the wheel in book axes (x fwd, y right, z down): heading h (in the road
     plane, turned by α from x towards y), the wheel-plane "up" u (tilted by γ from −z towards
@@ -656,7 +696,11 @@ def wheel_frame(gamma: float, alpha: float) -> tuple[np.ndarray, np.ndarray, np.
 
 
 def wheel_items(
-    result: SteadyResult, gamma: float | None = None
+    result: SteadyResult,
+    gamma: float | None = None,
+    *,
+    gamma_shown: bool | None = None,
+    chi_gamma: float | None = None,
 ) -> tuple[dict[str, LinesItem], dict[str, LabelItem], dict[str, Any]]:
     """A schematic wheel above the patch: "/patch/wheel/rim" (a circle in the wheel plane through
     O, i.e. touching the road at the patch centre) and "/patch/wheel/axis" (the hub axis through
@@ -671,12 +715,22 @@ def wheel_items(
     Scale: the wheel is drawn with radius min(Rr, 1.2 a), not Rr (a real wheel is some 0.6 m
     tall against a 0.15 m patch; at true size the patch would be a speck in any view that shows
     the wheel). The angles are true; ``info["wheel_scale"]`` is the drawn radius over Rr. No
-    wheel when ϕγ is beyond a wheel of radius Rr (|ϕγ Rr/(1 − εγ)| >= 1)."""
+    wheel when ϕγ is beyond a wheel of radius Rr (|ϕγ Rr/(1 − εγ)| >= 1).
+
+    Label: "wheel (×0.5): γ = 12°, α = 3.01°" when γ is known (``gamma_shown``; default: when
+    ``gamma`` is given), else the camber ratio χγ = ϕγ/ϕ (``chi_gamma``, default from an exact
+    result's spins) in its place, "wheel (×0.5): χγ = 0.9, α = 3.01°": a camber spin alone does
+    not fix γ (that needs Rr and εγ, see :func:`camber_given`), so the drawn tilt is schematic
+    for the tyre's Rr. ``info["wheel_gamma_shown"]`` says which."""
     p = result.params
+    spins = _exact_spins(result)
+    if gamma_shown is None:
+        gamma_shown = gamma is not None
+    if chi_gamma is None and spins is not None:
+        chi_gamma = camber_ratio(*spins)
     sx = float(np.asarray(result.sigma_x, dtype=float).reshape(-1)[0])
     sy = float(np.asarray(result.sigma_y, dtype=float).reshape(-1)[0])
     if gamma is None:
-        spins = _exact_spins(result)
         pose = wheel_pose(p, sx, sy, spins[0] if spins is not None else 0.0)
     else:
         pose = WheelPose(float(gamma), math.atan2(sy, 1.0 - sx))
@@ -699,14 +753,20 @@ def wheel_items(
         "/patch/wheel/axis": LinesItem(axis, np.array(colors.WHEEL_AXIS, np.uint8), WHEEL_THICKNESS),
     }
     top = centre + R * u
+    if gamma_shown:
+        camber_text = f"γ = {math.degrees(pose.gamma):.3g}°, "
+    elif chi_gamma is not None and math.isfinite(chi_gamma):
+        camber_text = f"χγ = {chi_gamma:.3g}, "
+    else:
+        camber_text = ""
     labels = {
         "/patch/labels/wheel": LabelItem(
-            f"wheel (×{R / p.Rr:.2g}): γ = {math.degrees(pose.gamma):.3g}°, "
-            f"α = {math.degrees(pose.alpha):.3g}°",
+            f"wheel (×{R / p.Rr:.2g}): {camber_text}α = {math.degrees(pose.alpha):.3g}°",
             book_to_scene(*(top + 0.1 * p.a * u)),
         )
     }
     info.update(
+        wheel_gamma_shown=bool(gamma_shown),
         wheel_gamma=float(pose.gamma),
         wheel_scale=float(R / p.Rr),
         wheel_normal=book_to_scene(*n).tolist(),
@@ -717,7 +777,10 @@ def wheel_items(
 
 # ---------------------------------------------------------------------- the patch scene
 def build_patch_scene(
-    result: SteadyResult, opts: DisplayOptions | None = None, camber: float | None = None
+    result: SteadyResult,
+    opts: DisplayOptions | None = None,
+    camber: float | None = None,
+    scenario: Scenario | None = None,
 ) -> SceneData:
     """The operating-point scene of one :class:`SteadyResult` (single point, with fields).
 
@@ -728,7 +791,10 @@ def build_patch_scene(
     (:func:`camber_centre_items`), "/patch/domains/P1" … with labels "/patch/labels/domains/P1"
     … (:func:`domain_items`); for both theories "/patch/wheel/rim", "/patch/wheel/axis" and
     "/patch/labels/wheel" (:func:`wheel_items`; ``camber`` = γ in rad, default from the
-    result's ϕγ). Absent when empty or switched off.
+    result's ϕγ). With ``scenario`` (the scenario of ``result``) the wheel takes γ and the
+    camber ratio χγ from it and its label shows γ only when the scenario fixes it
+    (:func:`camber_given`), χγ otherwise; ``camber`` is then ignored. Absent when empty or
+    switched off.
 
     The surfaces live on the node grid padded with a row at η = −b and one at η = +b (rectangle
     and thin tyre: copies of the nearest row, so the thin tyre's single row is extruded across
@@ -908,7 +974,17 @@ def build_patch_scene(
 
     wheel_info: dict[str, Any] = {}
     if opts.show_wheel:
-        wl, wlab, wheel_info = wheel_items(result, camber)
+        if scenario is not None:
+            sl = scenario.slip
+            g = wheel_pose(scenario.tyre, sl.sigma_x, sl.sigma_y, sl.phi_gamma).gamma
+            wl, wlab, wheel_info = wheel_items(
+                result,
+                math.nan if g is None else g,
+                gamma_shown=camber_given(scenario),
+                chi_gamma=camber_ratio(sl.phi_gamma, sl.phi_psi),
+            )
+        else:
+            wl, wlab, wheel_info = wheel_items(result, camber)
         lines.update(wl)
         labels.update(wlab)
         if wl:
