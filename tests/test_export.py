@@ -311,3 +311,32 @@ def test_export_folder_is_next_to_the_presets_and_never_left(tmp_path, monkeypat
     assert re.fullmatch(
         r"Fig_3_1_shear_stress[\w-]*_\d{8}-\d{6}", common.export_stem("Fig. 3.1: shear stress")
     )
+
+
+def test_view_png_has_an_opaque_background():
+    import io
+
+    from matplotlib import image as mpimg
+
+    img = np.zeros((4, 6, 4), dtype=np.uint8)  # a transparent render ...
+    img[1:3, 2:4] = (200, 40, 10, 255)  # ... with an opaque patch
+    img[0, 0] = (0, 0, 255, 128)  # and a half-transparent pixel
+
+    def decode(data: bytes) -> np.ndarray:
+        out = mpimg.imread(io.BytesIO(data), format="png")
+        return np.rint(out * 255).astype(int)
+
+    white = decode(common.png_bytes(img))
+    assert np.all(white[..., 3] == 255) if white.shape[2] == 4 else True
+    assert tuple(white[3, 5, :3]) == (255, 255, 255)  # transparent → white
+    assert tuple(white[1, 2, :3]) == (200, 40, 10)  # opaque pixels unchanged
+    assert tuple(white[0, 0, :3]) == (127, 127, 255)  # alpha 128/255 over white
+    grey = decode(common.png_bytes(img, background=(30, 60, 90)))
+    assert tuple(grey[3, 5, :3]) == (30, 60, 90)
+    kept = decode(common.png_bytes(img, background=None))
+    assert kept.shape[2] == 4 and kept[3, 5, 3] == 0 and kept[0, 0, 3] == 128
+    rgb = decode(common.png_bytes(np.full((2, 2, 3), 7, dtype=np.uint8)))
+    assert np.all(rgb[..., :3] == 7)
+    for bad in ((256, 0, 0), (1, 2), (0.5, 0, 0)):
+        with pytest.raises(ValueError, match="background"):
+            common.png_bytes(img, background=bad)

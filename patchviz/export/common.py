@@ -95,13 +95,28 @@ def figure_bytes(fig: Any, fmt: str) -> bytes:
     return buf.getvalue()
 
 
-def png_bytes(image: np.ndarray) -> bytes:
-    """An (H, W, 3|4) uint8 image as PNG bytes (matplotlib's writer)."""
+WHITE = (255, 255, 255)
+
+
+def png_bytes(image: np.ndarray, background: tuple[int, int, int] | None = WHITE) -> bytes:
+    """An (H, W, 3|4) uint8 image as PNG bytes (matplotlib's writer).
+
+    An RGBA image (the browser's render has a transparent background, black in many viewers)
+    is laid over the opaque ``background`` colour (r, g, b in 0..255, white by default) and
+    written as RGB; ``background=None`` keeps the alpha channel."""
     from matplotlib import image as mpimg
 
     img = np.ascontiguousarray(image)
     if img.ndim != 3 or img.shape[2] not in (3, 4) or img.dtype != np.uint8:
         raise ValueError(f"image shape {img.shape}, dtype {img.dtype}; valid: (H, W, 3|4) uint8")
+    if background is not None:
+        bg = np.asarray(background)
+        if bg.shape != (3,) or not all(isinstance(c, (int, np.integer)) and 0 <= c <= 255 for c in background):
+            raise ValueError(f"background = {background!r} is not valid; valid: (r, g, b), integers 0..255")
+        if img.shape[2] == 4:
+            alpha = img[..., 3:4].astype(np.float64) / 255.0
+            rgb = img[..., :3].astype(np.float64) * alpha + bg.astype(np.float64) * (1.0 - alpha)
+            img = np.ascontiguousarray(np.clip(np.rint(rgb), 0, 255).astype(np.uint8))
     buf = io.BytesIO()
     mpimg.imsave(buf, img, format="png")
     return buf.getvalue()
