@@ -340,3 +340,32 @@ def test_view_png_has_an_opaque_background():
     for bad in ((256, 0, 0), (1, 2), (0.5, 0, 0)):
         with pytest.raises(ValueError, match="background"):
             common.png_bytes(img, background=bad)
+
+
+def test_exported_gough_and_lateral_curves_are_smooth():
+    """Between two exported points the drawn chord stays within 1/1000 of the axis range of the
+    true curve (a much finer sweep): sub-pixel in the exported PNG, no visible polygon."""
+    from patchviz import solve, sweeps
+    from patchviz.export import plots as ep
+    from patchviz.scenario import default_scenario
+
+    scn = default_scenario()
+    data = ep.steady_plot_data(scn, solve(scn))
+    pscn = scn.with_solve(grid=list(ep.PLOT_GRID))
+    for key in ("gough", "lateral_Mz", "lateral_Fy"):
+        pd = data[key]
+        series = [i for i in range(len(pd.ys)) if i != pd.marker_series_index]
+        longitudinal = [float(pd.labels[i].split("=")[1]) for i in series]
+        fine = dict(
+            zip(("lateral_Fy", "lateral_Mz", "gough"), sweeps.lateral_curves(pscn, longitudinal, n=2561))
+        )
+        yr = pd.y_range[1] - pd.y_range[0]
+        for i, c in zip(series, fine[key].curves):
+            x, y = ep._series_points(pd, i)
+            order = np.argsort(x)
+            x, y = x[order], y[order]
+            assert x.size >= 4 * 80, f"{key}: {pd.labels[i]} has only {x.size} points"
+            fx, fy = np.asarray(c.x), np.asarray(c.y)
+            inside = (fx >= x[0]) & (fx <= x[-1])
+            err = np.abs(np.interp(fx[inside], x, y) - fy[inside]) / yr
+            assert err.max() < 1e-3, f"{key}, {pd.labels[i]}: chord error {err.max():.2%} of the axis"

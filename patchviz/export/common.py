@@ -111,7 +111,8 @@ def png_bytes(image: np.ndarray, background: tuple[int, int, int] | None = WHITE
         raise ValueError(f"image shape {img.shape}, dtype {img.dtype}; valid: (H, W, 3|4) uint8")
     if background is not None:
         bg = np.asarray(background)
-        if bg.shape != (3,) or not all(isinstance(c, (int, np.integer)) and 0 <= c <= 255 for c in background):
+        ints = all(isinstance(c, (int, np.integer)) and 0 <= c <= 255 for c in background)
+        if bg.shape != (3,) or not ints:
             raise ValueError(f"background = {background!r} is not valid; valid: (r, g, b), integers 0..255")
         if img.shape[2] == 4:
             alpha = img[..., 3:4].astype(np.float64) / 255.0

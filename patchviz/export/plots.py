@@ -25,6 +25,11 @@ from ..viz.plots import MODEL_LABELS, PlotData, make_plot_data, reference_values
 from .common import axis_label, check_finite, figure_bytes, new_figure
 
 PLOT_N = 81
+# the lateral family (Fy, Mz against the lateral slip, and the Gough plot Mz against Fy, whose
+# points crowd where Fy saturates) is sampled 4 times finer, and no point of it is thinned out,
+# so that the exported curves are smooth (on the default tyre every chord stays within 1/1000 of the
+# axis range of the true curve, against 1/200 with PLOT_N points)
+LATERAL_N = 4 * (PLOT_N - 1) + 1
 PLOT_GRID = (60, 16)
 
 
@@ -112,10 +117,11 @@ def steady_plot_data(
         out["friction_circle"] = make_plot_data(fam, marker=(Fx, Fy))
 
     def lateral() -> None:
-        fy, mz, gough = sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=PLOT_N)
-        out["lateral_Fy"] = make_plot_data(fy, marker=(lat, Fy))
-        out["lateral_Mz"] = make_plot_data(mz, marker=(lat, Mz))
-        out["gough"] = make_plot_data(gough, marker=(Fy, Mz))
+        fy, mz, gough = sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=LATERAL_N)
+        every = len(lons) * LATERAL_N + 2  # keep every sampled point (and the marker)
+        out["lateral_Fy"] = make_plot_data(fy, marker=(lat, Fy), max_points=every)
+        out["lateral_Mz"] = make_plot_data(mz, marker=(lat, Mz), max_points=every)
+        out["gough"] = make_plot_data(gough, marker=(Fy, Mz), max_points=every)
 
     def longitudinal() -> None:
         fx = sweeps.longitudinal_curves(pscn, lateral=lats[:3], definition=pdef, n=PLOT_N)
