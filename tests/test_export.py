@@ -323,3 +323,62 @@ def test_export_folder_is_next_to_the_presets_and_never_left(tmp_path, monkeypat
     assert re.fullmatch(
         r"Fig_3_1_shear_stress[\w-]*_\d{8}-\d{6}", common.export_stem("Fig. 3.1: shear stress")
     )
+
+
+def test_view_png_has_an_opaque_background():
+    import io
+
+    from matplotlib import image as mpimg
+
+    img = np.zeros((4, 6, 4), dtype=np.uint8)  # a transparent render ...
+    img[1:3, 2:4] = (200, 40, 10, 255)  # ... with an opaque patch
+    img[0, 0] = (0, 0, 255, 128)  # and a half-transparent pixel
+
+    def decode(data: bytes) -> np.ndarray:
+        out = mpimg.imread(io.BytesIO(data), format="png")
+        return np.rint(out * 255).astype(int)
+
+    white = decode(common.png_bytes(img))
+    assert np.all(white[..., 3] == 255) if white.shape[2] == 4 else True
+    assert tuple(white[3, 5, :3]) == (255, 255, 255)  # transparent → white
+    assert tuple(white[1, 2, :3]) == (200, 40, 10)  # opaque pixels unchanged
+    assert tuple(white[0, 0, :3]) == (127, 127, 255)  # alpha 128/255 over white
+    grey = decode(common.png_bytes(img, background=(30, 60, 90)))
+    assert tuple(grey[3, 5, :3]) == (30, 60, 90)
+    kept = decode(common.png_bytes(img, background=None))
+    assert kept.shape[2] == 4 and kept[3, 5, 3] == 0 and kept[0, 0, 3] == 128
+    rgb = decode(common.png_bytes(np.full((2, 2, 3), 7, dtype=np.uint8)))
+    assert np.all(rgb[..., :3] == 7)
+    for bad in ((256, 0, 0), (1, 2), (0.5, 0, 0)):
+        with pytest.raises(ValueError, match="background"):
+            common.png_bytes(img, background=bad)
+
+
+def test_exported_gough_and_lateral_curves_are_smooth():
+    """Between two exported points the drawn chord stays within 1/1000 of the axis range of the
+    true curve (a much finer sweep): sub-pixel in the exported PNG, no visible polygon."""
+    from patchviz import solve, sweeps
+    from patchviz.export import plots as ep
+    from patchviz.scenario import default_scenario
+    from patchviz.viz.viewplan import EXPORT, plan_view, plot_data
+
+    scn = default_scenario()
+    data = plot_data(plan_view(scn, solve(scn)), EXPORT)
+    pscn = scn.with_solve(grid=list(EXPORT.grid))
+    for key in ("gough", "lateral_Mz", "lateral_Fy"):
+        pd = data[key]
+        series = [i for i in range(len(pd.ys)) if i != pd.marker_series_index]
+        longitudinal = [float(pd.labels[i].split("=")[1]) for i in series]
+        fine = dict(
+            zip(("lateral_Fy", "lateral_Mz", "gough"), sweeps.lateral_curves(pscn, longitudinal, n=2561))
+        )
+        yr = pd.y_range[1] - pd.y_range[0]
+        for i, c in zip(series, fine[key].curves):
+            x, y = ep._series_points(pd, i)
+            order = np.argsort(x)
+            x, y = x[order], y[order]
+            assert x.size >= 4 * 80, f"{key}: {pd.labels[i]} has only {x.size} points"
+            fx, fy = np.asarray(c.x), np.asarray(c.y)
+            inside = (fx >= x[0]) & (fx <= x[-1])
+            err = np.abs(np.interp(fx[inside], x, y) - fy[inside]) / yr
+            assert err.max() < 1e-3, f"{key}, {pd.labels[i]}: chord error {err.max():.2%} of the axis"

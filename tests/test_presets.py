@@ -302,3 +302,66 @@ def test_fig_3_7_operating_point():
     assert float(r.Fy) == pytest.approx(2944.4, abs=0.1)
     assert float(r.Mz) == pytest.approx(-2.78, abs=0.01)
     assert float(r.adhesion_fraction) == pytest.approx(1.0 / 3.0, rel=1e-12)  # ξS/2a (3.48)
+
+
+# ------------------------------------------------------------------------ titles for the preset menu
+def test_preset_titles_are_the_meta_titles(monkeypatch, tmp_path):
+    from patchviz.presets import list_presets, preset_titles
+
+    monkeypatch.setenv("PATCHVIZ_HOME", str(tmp_path))
+    pairs = preset_titles()
+    assert [n for n, _ in pairs] == [e.label for e in list_presets()]
+    assert pairs[0] == ("default", "Default: Table 6.1 tyre, pure lateral slip")
+    for (name, title), entry in zip(pairs, list_presets()):
+        assert title == load_scenario(entry.path).meta["title"]
+        assert title != name and not re.fullmatch(r"[a-z0-9_]+", title)
+    assert dict(pairs)["fig_3_5"].startswith("Fig. 3.5: ")
+    assert len({t for _, t in pairs}) == len(pairs)
+
+
+def test_preset_titles_of_user_presets(monkeypatch, tmp_path):
+    from patchviz.presets import MAX_TITLE, preset_titles, save_user_preset, user_preset_dir
+
+    monkeypatch.setenv("PATCHVIZ_HOME", str(tmp_path))
+    scn = load_scenario(ROOT / "presets" / "fig_3_5.toml")
+    save_user_preset(scn, "mine")
+    save_user_preset(scn, "again")  # the same title twice: the second gets its name
+    save_user_preset(scn.with_meta(title="  a\ntitle  " + "x" * 300), "long")
+    (user_preset_dir() / "broken.toml").write_text("schema_version = [", encoding="utf-8")
+    save_user_preset(scn.with_overrides(["meta.title="]), "untitled")
+    titles = dict(preset_titles())
+    assert titles["user: again"] == "user: " + scn.meta["title"]
+    assert titles["user: mine"] == f"user: {scn.meta['title']} (user: mine)"
+    assert titles["user: long"].startswith("user: a title xxx") and titles["user: long"].endswith("…")
+    assert len(titles["user: long"]) == len("user: ") + MAX_TITLE
+    assert titles["user: broken"] == "user: broken" and titles["user: untitled"] == "user: untitled"
+
+
+# ------------------------------------------------------------------------ symbols, not ASCII names
+# ASCII spellings of the book's symbols that a student should never read in a title, description
+# or note: the Greek letters with their subscripts (σy, ϕγ, χγ, μFz), ∞, powers and units.
+ASCII_SYMBOLS = re.compile(
+    r"\b(?:sigma|phi|chi|mu|kappa|alpha|gamma|eps|epsilon|lambda|psi|delta|theta|xi|eta)(?:_\w+|x|y|cr)?\b"
+    r"|\bmuFz\b|\bC_(?:sigma|phi|M\w*)\b|\bN m\b|N/m\^\d|\w\^\d|\b\d+(?:\.\d+)?e[+-]?\d+\b|<=|>="
+    r"|=\s*-?inf\b|\(inf\)"
+)
+
+
+@pytest.mark.parametrize("path", PRESETS, ids=_ids(PRESETS))
+def test_preset_texts_use_symbols_not_ascii_names(path):
+    scn = load_scenario(path)
+    for key in ("title", "description", "note"):
+        text = scn.meta.get(key, "")
+        hits = [m.group(0) for m in ASCII_SYMBOLS.finditer(text)]
+        assert not hits, f"{path.name}: meta.{key} spells {hits} in ASCII; write σy, ϕγ, χγ, μFz, N·m, 10⁵, ∞"
+        # a minus sign, not a hyphen, before a number (e.g. Mz = −22.2 N·m)
+        assert not re.search(r"= -\d", text), f"{path.name}: meta.{key} has '= -<number>'; use '−'"
+
+
+def test_ascii_symbol_scan_catches_the_old_spellings():
+    for bad in ("sigma_y = 0.1", "mu Fz", "muFz", "chi_gamma = 0.9", "phi = 3", "52.6 N m", "3e4 N",
+                "k = 2.67e7 N/m^3", "a^2 <= b", "mu = inf", "C_sigma", "sigmay", "phi_cr"):  # fmt: skip
+        assert ASCII_SYMBOLS.search(bad), bad
+    for good in ("σy = 0.1", "μFz", "χγ = 0.9", "ϕ = 3 1/m", "52.6 N·m", "3·10⁴ N", "a² ≤ b", "μ = ∞",
+                 "Table 6.1", "Fig. 5.3", "much", "multiple", "etc.", "chief"):  # fmt: skip
+        assert not ASCII_SYMBOLS.search(good), good

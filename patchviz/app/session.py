@@ -47,7 +47,7 @@ from ..presets import PresetEntry, list_presets, load_preset, save_user_preset
 from ..scenario import Scenario
 from ..viz.controls import THEORY_LABELS, Control, ExplorerState
 from ..viz.plots import PlotData, uplot_kwargs
-from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, scene_camber
+from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, camber_readout
 from ..viz.viewplan import DRAG, REST, STEADY_KEYS, SweepCache, plan_view, plot_data
 from .export_panel import ExportPanel
 from .gui import ControlWidgets
@@ -116,7 +116,7 @@ def warm_up(scn: Scenario) -> float:
         for grid in (BUSY_GRID, COARSE_GRID, tuple(scn.solve.grid)):
             g = _coarse(base, grid)
             r = api.solve(g)
-            build_patch_scene(r, display, camber=scene_camber(g))
+            build_patch_scene(r, display, scenario=g)
         for quality in (DRAG, REST):
             plot_data(plan_view(base, r), quality)
     ex = scn.replace(solve=replace(scn.solve, theory="exact", grid=(8, 4)))
@@ -418,7 +418,7 @@ class ClientSession:
             scn = _coarse(scn, BUSY_GRID if load >= BUSY_WAITING else COARSE_GRID)
         try:
             result = api.solve(scn)
-            scene = build_patch_scene(result, req.display, camber=scene_camber(scn))
+            scene = build_patch_scene(result, req.display, scenario=scn)
         except ValueError as exc:
             self.notify_error("Cannot solve", exc)
             return
@@ -480,7 +480,7 @@ class ClientSession:
                 snap = run.snapshot(s_bar * 2.0 * tscn.tyre.a)
             else:  # no full contact patch: show the steady state of the slips
                 snap = api.solve(steady_scn)
-            scene = build_patch_scene(snap, req.display, camber=scene_camber(tscn))
+            scene = build_patch_scene(snap, req.display, scenario=tscn)
         except ValueError as exc:
             self.notify_error("Cannot run the transient", exc)
             return
@@ -578,12 +578,8 @@ class ClientSession:
         if scn is not None:
             s = scn.slip
             more.append(("theory", html.escape(THEORY_LABELS.get(scn.solve.theory, scn.solve.theory))))
-            if scn.solve.theory == "exact" or s.phi_gamma != 0.0:
-                more += [
-                    ("ϕγ camber spin", _fmt(s.phi_gamma, "1/m")),
-                    ("ϕψ turn spin", _fmt(s.phi_psi, "1/m")),
-                    ("γ camber", _fmt(math.degrees(scene_camber(scn)), "°", 3)),
-                ]
+            if scn.solve.theory == "exact" or s.phi_gamma != 0.0:  # ϕγ, ϕψ, χγ (1.8), γ where fixed (1.12b)
+                more += [(k, _fmt(v, u, 3)) for k, v, u in camber_readout(scn)]
             c = exact.cambering_centre(s.phi_gamma)
             if scn.solve.theory == "exact" and c is not None:
                 more.append(("Cγ at y", _fmt(float(c[1]), "m", 3)))

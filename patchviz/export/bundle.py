@@ -41,10 +41,9 @@ from ..viz.scene import (
     SceneData,
     build_patch_scene,
     build_static_scene,
-    scene_camber,
     scene_to_trimesh,
 )
-from ..viz.viewplan import REST, SweepCache, plan_view, plot_data
+from ..viz.viewplan import EXPORT, SweepCache, plan_view, plot_data
 from . import playback
 from .common import Progress, no_progress
 from .plots import plot_figure_bytes
@@ -119,14 +118,15 @@ def export_state(
 ) -> ExportState:
     """The export state of one state of the explorer (or of a scenario file): its solution and
     exactly the plots the explorer shows for it (:func:`~patchviz.viz.viewplan.plan_view`,
-    :data:`~patchviz.viz.viewplan.REST` quality). A scenario with a [transient] section is a
-    transient: ``run`` (computed when not given), the full contact patch at ``s_bar`` (default:
-    the end of the run), the curves against s̄ and the steady plots of its slips."""
+    :data:`~patchviz.viz.viewplan.EXPORT` quality: the explorer's plots, finer sampled). A
+    scenario with a [transient] section is a transient: ``run`` (computed when not given), the
+    full contact patch at ``s_bar`` (default: the end of the run), the curves against s̄ and the
+    steady plots of its slips."""
     notes: list[str] = []
     camera = camera if camera is not None else default_camera(scn.tyre.a)
     if scn.transient is None:
         result = api.solve(scn)
-        plots = plot_data(plan_view(scn, result), REST, SweepCache(), notes)
+        plots = plot_data(plan_view(scn, result), EXPORT, SweepCache(), notes)
         return ExportState(scn, display, result, plots, camera=camera, notes=notes)
     run = run if run is not None else api.solve_transient(scn)
     top = scn.transient.distance / (2.0 * scn.tyre.a)
@@ -138,7 +138,7 @@ def export_state(
     else:
         result = steady
         notes.append("the run has no full contact patch model: the 3-D view is the steady state")
-    plots = plot_data(plan_view(steady_scn, steady, run=run, s_bar=sb), REST, SweepCache(), notes)
+    plots = plot_data(plan_view(steady_scn, steady, run=run, s_bar=sb), EXPORT, SweepCache(), notes)
     return ExportState(scn, display, result, plots, run, sb, camera, notes)
 
 
@@ -153,7 +153,7 @@ def headless_state(
 def scenes(state: ExportState) -> tuple[SceneData, SceneData]:
     """(static road scene, patch scene) of the state, from the live scene builders."""
     return build_static_scene(state.result.params, state.display), build_patch_scene(
-        state.result, state.display, camber=scene_camber(state.scenario)
+        state.result, state.display, scenario=state.scenario
     )
 
 

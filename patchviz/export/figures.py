@@ -25,7 +25,7 @@ from ..core import models
 from ..presets import shipped_preset_dir
 from ..scenario import Scenario, load_scenario
 from ..viz.plots import MODEL_LABELS, make_plot_data
-from ..viz.scene import DisplayOptions, build_patch_scene, build_static_scene, scene_camber
+from ..viz.scene import DisplayOptions, build_patch_scene, build_static_scene
 from ..viz.viewplan import REST, plan_view, plot_data, transient_plot_data
 from .book import BOOK, BookValue
 from .common import Progress, axis_label, check_finite, figure_bytes, new_figure, no_progress
@@ -122,9 +122,8 @@ def _curves(ax: Any, fam: Any, marker: tuple[float, float] | None = None) -> Non
 
 def _view(ax: Any, result: Any, scn: Scenario | None = None) -> None:
     opts = DisplayOptions()
-    camber = scene_camber(scn) if scn is not None else None
     scene = merge_scenes(
-        build_static_scene(result.params, opts), build_patch_scene(result, opts, camber=camber)
+        build_static_scene(result.params, opts), build_patch_scene(result, opts, scenario=scn)
     )
     draw_scene(ax, scene, default_camera(result.params.a), labels=False)
 

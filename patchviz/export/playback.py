@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..core.result import SteadyResult
-from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, scene_camber
+from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene
 from .common import Progress, check_finite, new_figure, no_progress
 from .scene_writer import SceneWriter
 from .view3d import check_scene, draw_scene
@@ -48,13 +48,12 @@ def frames(
     snaps = [run.snapshot(s) for s in dist]
     umax = max(float(np.max(np.hypot(r.fields.ux, r.fields.uy))) for r in snaps)
     opts = display
-    camber = scene_camber(run.scenario)
     if display.bristle_magnification is None and umax > 0.0:
         from ..viz.scene import BRISTLE_TARGET_FRAC
 
         opts = _replace(display, bristle_magnification=BRISTLE_TARGET_FRAC * run.scenario.tyre.a / umax)
     for k, (s, r) in enumerate(zip(dist, snaps)):
-        out.append((float(s), r, build_patch_scene(r, opts, camber=camber)))
+        out.append((float(s), r, build_patch_scene(r, opts, scenario=run.scenario)))
         progress((k + 1) / len(dist), f"frame {k + 1}/{len(dist)}")
     return out
 

@@ -17,9 +17,6 @@ import numpy as np
 from ..viz.plots import PlotData
 from .common import axis_label, check_finite, figure_bytes, new_figure
 
-PLOT_N = 81
-PLOT_GRID = (60, 16)
-
 
 def _series_points(pd: PlotData, i: int) -> tuple[np.ndarray, np.ndarray]:
     """The finite points of series ``i`` (NaN marks x outside the curve's own range); an
