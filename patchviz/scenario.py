@@ -917,25 +917,7 @@ def parse_scenario_bytes(data: bytes | str, fmt: str, name: str = "<scenario>") 
     ValueError starting with ``name``."""
     if fmt not in ("toml", "json"):
         raise ValueError(f"{name}: format = {_show(fmt)} is not valid; valid values: 'toml', 'json'")
-    if isinstance(data, str):
-        if len(data) > MAX_FILE_BYTES:  # a str has at least as many UTF-8 bytes as characters
-            raise ValueError(f"{name}: too large (> {MAX_FILE_BYTES} bytes); valid: at most 1 MB")
-        try:
-            data = data.encode("utf-8")
-        except UnicodeEncodeError as e:
-            raise ValueError(f"{name}: not valid text ({e.reason} at character {e.start})") from None
-    if not isinstance(data, (bytes, bytearray, memoryview)):
-        raise ValueError(f"{name}: content of type {type(data).__name__} is not text; valid: bytes or str")
-    if len(data) > MAX_FILE_BYTES:
-        raise ValueError(
-            f"{name}: too large ({len(data)} bytes); valid: at most 1 MB ({MAX_FILE_BYTES} bytes)"
-        )
-    try:
-        text = bytes(data).decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{name}: not UTF-8 text ({e.reason} at byte {e.start})") from None
-    if "\x00" in text:
-        raise ValueError(f"{name}: not a text file (it holds NUL bytes); valid: UTF-8 TOML or JSON")
+    text = decode_limited_text(data, name)
     if fmt == "toml":
         try:
             _check_toml_keys(text)
@@ -957,16 +939,17 @@ def parse_scenario_bytes(data: bytes | str, fmt: str, name: str = "<scenario>") 
     return obj
 
 
-def read_scenario_dict(path: str | os.PathLike) -> dict[str, Any]:
-    """The raw schema dict of a TOML or JSON file of at most 1 MB (not yet validated)."""
+def read_limited_bytes(path: str | os.PathLike, what: str = "scenario file") -> bytes:
+    """The bytes of a regular file of at most :data:`MAX_FILE_BYTES` (1 MB); every problem is a
+    one-line ValueError starting with the path (``what`` names the kind of file). Shared by the
+    scenario files and the tyre data files (:mod:`patchviz.tyres`)."""
     p = Path(path)
-    fmt = _format_of(p)
     try:
         st = p.stat()
     except (OSError, ValueError) as e:  # ValueError: a NUL character in the path
-        raise ValueError(f"{p}: cannot read scenario file: {getattr(e, 'strerror', None) or e}") from None
+        raise ValueError(f"{p}: cannot read {what}: {getattr(e, 'strerror', None) or e}") from None
     if not stat.S_ISREG(st.st_mode):  # a directory, a FIFO (would block), a device
-        raise ValueError(f"{p}: cannot read scenario file: not a regular file")
+        raise ValueError(f"{p}: cannot read {what}: not a regular file")
     if st.st_size > MAX_FILE_BYTES:
         raise ValueError(
             f"{p}: file too large ({st.st_size} bytes); valid: at most 1 MB ({MAX_FILE_BYTES} bytes)"
@@ -975,10 +958,42 @@ def read_scenario_dict(path: str | os.PathLike) -> dict[str, Any]:
         with open(p, "rb") as f:
             data = f.read(MAX_FILE_BYTES + 1)
     except OSError as e:
-        raise ValueError(f"{p}: cannot read scenario file: {e.strerror or e}") from None
+        raise ValueError(f"{p}: cannot read {what}: {e.strerror or e}") from None
     if len(data) > MAX_FILE_BYTES:
         raise ValueError(f"{p}: file too large (> {MAX_FILE_BYTES} bytes); valid: at most 1 MB")
-    return parse_scenario_bytes(data, fmt, str(p))
+    return data
+
+
+def decode_limited_text(data: bytes | str, name: str, kind: str = "TOML or JSON") -> str:
+    """UTF-8 text (BOM allowed) of at most :data:`MAX_FILE_BYTES` bytes without NUL characters;
+    every problem is a one-line ValueError starting with ``name``."""
+    if isinstance(data, str):
+        if len(data) > MAX_FILE_BYTES:  # a str has at least as many UTF-8 bytes as characters
+            raise ValueError(f"{name}: too large (> {MAX_FILE_BYTES} bytes); valid: at most 1 MB")
+        try:
+            data = data.encode("utf-8")
+        except UnicodeEncodeError as e:
+            raise ValueError(f"{name}: not valid text ({e.reason} at character {e.start})") from None
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise ValueError(f"{name}: content of type {type(data).__name__} is not text; valid: bytes or str")
+    if len(data) > MAX_FILE_BYTES:
+        raise ValueError(
+            f"{name}: too large ({len(data)} bytes); valid: at most 1 MB ({MAX_FILE_BYTES} bytes)"
+        )
+    try:
+        text = bytes(data).decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{name}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    if "\x00" in text:
+        raise ValueError(f"{name}: not a text file (it holds NUL bytes); valid: UTF-8 {kind}")
+    return text
+
+
+def read_scenario_dict(path: str | os.PathLike) -> dict[str, Any]:
+    """The raw schema dict of a TOML or JSON file of at most 1 MB (not yet validated)."""
+    p = Path(path)
+    fmt = _format_of(p)
+    return parse_scenario_bytes(read_limited_bytes(p), fmt, str(p))
 
 
 def loads_scenario(data: bytes | str, fmt: str, name: str = "<scenario>") -> Scenario:
@@ -1143,6 +1158,8 @@ __all__ = [
     "dumps_scenario",
     "dumps_toml",
     "read_scenario_dict",
+    "read_limited_bytes",
+    "decode_limited_text",
     "parse_scenario_bytes",
     "loads_scenario",
     "parse_override",
