@@ -52,7 +52,18 @@ schema::
     s = [0.0, 0.1, 0.2]                 # m, ascending; by default [slip] is a step at s = 0
     sigma_y = [0.0, 0.1, 0.1]           # any [slip] key of the scenario's definition
 
-The carcass is compliant when [tyre] gives Cx and Cy, rigid otherwise.
+    [load]                              # optional: load laws (a tyre fitted at several loads)
+    Fz_ref = 4000.0                     # reference load, N
+    a = 0.07                            # a at Fz_ref, m; a = a (Fz/Fz_ref)^a_exponent
+    a_exponent = 0.5
+    mu = 1.0                            # mu at Fz_ref; mu = mu + mu_slope (Fz/Fz_ref - 1)
+    mu_slope = -0.08
+    C_sigma = 6.0e4                     # C_sigma at Fz_ref, N; C_sigma (Fz/Fz_ref)^C_sigma_exponent
+    C_sigma_exponent = 0.8
+
+The carcass is compliant when [tyre] gives Cx and Cy, rigid otherwise. With [load], each law
+whose reference value (a, mu, C_sigma) is given sets that [tyre] value at the scenario's Fz, so
+changing tyre.Fz follows the tyre the laws describe (an exponent or slope missing is 0).
 
 Angles are in radians unless the key ends in ``_deg``. A spin given as ``phi`` alone is taken as
 pure turn spin (phi_gamma = 0, phi_psi = phi); the classic theory only uses the sum ϕ = ϕγ + ϕψ,
@@ -87,11 +98,11 @@ except ModuleNotFoundError:  # Python 3.10
 
 from .core import slips
 from .core.grid import MAX_GRID_POINTS, validate_grid
-from .core.params import SHAPES, TyreParams
+from .core.params import SHAPES, TyreParams, area_factor
 
 SCHEMA_VERSION = 1
 MAX_FILE_BYTES = 1_000_000
-SECTIONS = ("meta", "tyre", "slip", "solve", "transient")
+SECTIONS = ("meta", "tyre", "slip", "solve", "transient", "load")
 META_KEYS = ("title", "description", "reference", "note")
 TYRE_KEYS = ("shape", "a", "b", "Fz", "mu", "k", "kx", "ky", "C_sigma", "Cx", "Cy", "Rr", "eps_gamma", "thin")
 STIFFNESS_KEYS = ("k", "kx", "ky", "C_sigma")
@@ -643,6 +654,99 @@ def _input_table(table: Any, definition: str, distance: float) -> dict[str, list
 
 
 # ---------------------------------------------------------------------------------------------
+# [load]: load laws of a fitted tyre
+LOAD_KEYS = ("Fz_ref", "a", "a_exponent", "mu", "mu_slope", "C_sigma", "C_sigma_exponent")
+_LOAD_NUMBERS: dict[str, tuple[str, Any]] = {
+    "Fz_ref": ("> 0 and finite (N)", lambda v: math.isfinite(v) and v > 0),
+    "a": ("> 0 and finite (m)", lambda v: math.isfinite(v) and v > 0),
+    "a_exponent": ("[-5, 5]", lambda v: -5.0 <= v <= 5.0),
+    "mu": ("> 0 and finite", lambda v: math.isfinite(v) and v > 0),
+    "mu_slope": ("finite", math.isfinite),
+    "C_sigma": ("> 0 and finite (N)", lambda v: math.isfinite(v) and v > 0),
+    "C_sigma_exponent": ("[-5, 5]", lambda v: -5.0 <= v <= 5.0),
+}
+
+
+@dataclass(frozen=True)
+class LoadLaws:
+    """Load laws of the [load] section: a = a (Fz/Fz_ref)^a_exponent, μ = mu + mu_slope
+    (Fz/Fz_ref − 1), Cσ = C_sigma (Fz/Fz_ref)^C_sigma_exponent (N, (3.15)/(3.16) give the tread
+    stiffness). A law is active when its reference value (a, mu, C_sigma) is not None."""
+
+    Fz_ref: float
+    a: float | None = None
+    a_exponent: float = 0.0
+    mu: float | None = None
+    mu_slope: float = 0.0
+    C_sigma: float | None = None
+    C_sigma_exponent: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key in LOAD_KEYS:
+            v = getattr(self, key)
+            if v is None and key in ("a", "mu", "C_sigma"):
+                continue
+            rng, ok = _LOAD_NUMBERS[key]
+            object.__setattr__(self, key, _num(f"load.{key}", v, rng, ok))
+        if self.a is None and self.mu is None and self.C_sigma is None:
+            raise ValueError("load: no law; valid: give at least one of load.a, load.mu, load.C_sigma")
+        for ref, law in (("a", "a_exponent"), ("mu", "mu_slope"), ("C_sigma", "C_sigma_exponent")):
+            if getattr(self, ref) is None and getattr(self, law) != 0.0:
+                raise ValueError(f"load.{law} is given without load.{ref} (its value at Fz_ref)")
+
+    def at(self, Fz: float) -> dict[str, float]:
+        """The values the active laws give at load ``Fz`` (N): a (m), mu, C_sigma (N)."""
+        r = float(Fz) / self.Fz_ref
+        out: dict[str, float] = {}
+        if self.a is not None:
+            out["a"] = self.a * r**self.a_exponent
+        if self.mu is not None:
+            out["mu"] = self.mu + self.mu_slope * (r - 1.0)
+        if self.C_sigma is not None:
+            out["C_sigma"] = self.C_sigma * r**self.C_sigma_exponent
+        for k, v in out.items():
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(
+                    f"load: {k} at Fz = {float(Fz):g} N is {v:g}; valid: > 0 (check the [load] laws)"
+                )
+        return out
+
+    def apply(self, params: TyreParams, spec: Mapping[str, Any] | None = None) -> tuple[TyreParams, Any]:
+        """``params`` (and its [tyre] table ``spec``) with a, mu and the tread stiffness set by the
+        laws at ``params.Fz``; an anisotropic tread keeps its ratio kx/ky."""
+        v = self.at(params.Fz)
+        ch: dict[str, Any] = {k: v[k] for k in ("a", "mu") if k in v}
+        if "C_sigma" in v:
+            a = ch.get("a", params.a)
+            k = v["C_sigma"] / (area_factor(params.shape, params.thin) * a**2 * params.b)  # (3.15)/(3.16)
+            ch.update(kx=k if params.isotropic else params.kx * k / params.ky, ky=k)
+        new = params.replace(**ch) if ch else params
+        if spec is None:
+            return new, None
+        sp = dict(spec)
+        sp.update({k: v[k] for k in ("a", "mu") if k in v})
+        if "C_sigma" in v:
+            for k in STIFFNESS_KEYS:
+                sp.pop(k, None)
+            if new.isotropic:
+                sp["C_sigma"] = v["C_sigma"]
+            else:
+                sp["kx"], sp["ky"] = new.kx, new.ky
+        return new, sp
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k) for k in LOAD_KEYS if getattr(self, k) is not None}
+
+
+def _load_from_table(table: Any) -> LoadLaws:
+    t = _table("load", table)
+    _unknown("load", t, LOAD_KEYS)
+    if "Fz_ref" not in t:
+        raise ValueError("load.Fz_ref is missing; valid range: > 0 and finite (N)")
+    return LoadLaws(**{k: t[k] for k in LOAD_KEYS if k in t})
+
+
+# ---------------------------------------------------------------------------------------------
 # the scenario
 @dataclass(frozen=True)
 class Scenario:
@@ -660,6 +764,7 @@ class Scenario:
     schema_version: int = SCHEMA_VERSION
     tyre_spec: dict | None = None
     transient: TransientSpec | None = None
+    load: LoadLaws | None = None
 
     def __post_init__(self) -> None:
         _check_version(self.schema_version)
@@ -670,6 +775,12 @@ class Scenario:
             raise ValueError(f"slip = {self.slip!r} is not a SlipSpec")
         if not isinstance(self.solve, SolveOptions):
             raise ValueError(f"solve = {self.solve!r} is not a SolveOptions")
+        if self.load is not None:  # [load]: the laws set a, mu, C_sigma at tyre.Fz
+            if not isinstance(self.load, LoadLaws):
+                raise ValueError(f"load = {self.load!r} is not a LoadLaws")
+            tyre, tspec = self.load.apply(self.tyre, self.tyre_spec)
+            object.__setattr__(self, "tyre", tyre)
+            object.__setattr__(self, "tyre_spec", tspec)
         spec = None
         if self.tyre_spec is not None:
             params, spec = _tyre_from_table(self.tyre_spec)
@@ -695,6 +806,8 @@ class Scenario:
         }
         if self.transient is not None:
             d["transient"] = self.transient.to_dict()
+        if self.load is not None:
+            d["load"] = self.load.to_dict()
         return d
 
     def transient_program(self, split_spin: bool = False) -> tuple[np.ndarray, ...]:
@@ -854,8 +967,9 @@ def scenario_from_dict(d: Mapping[str, Any]) -> Scenario:
     transient = None
     if "transient" in d:
         transient = _transient_from_table(d["transient"], slip, params.Rr, params.eps_gamma)
+    load = _load_from_table(d["load"]) if "load" in d else None
     scn = Scenario(meta=meta, tyre=params, slip=slip, solve=solve, schema_version=version, tyre_spec=spec,
-                   transient=transient)  # fmt: skip
+                   transient=transient, load=load)  # fmt: skip
     if transient is not None and transient.input is not None:
         scn.transient_program()  # every row must resolve
     return scn
@@ -1149,6 +1263,7 @@ __all__ = [
     "SCHEMA_VERSION",
     "MAX_FILE_BYTES",
     "Scenario",
+    "LoadLaws",
     "SlipSpec",
     "SolveOptions",
     "load_scenario",
