@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .conventions import check_convention, to_book
+from .measurements import Measurements
 from .tir import TirFile
 
 _EPS = 1e-9  # the ε of (4.E16), (4.E26): no division by zero for a zero stiffness or peak
@@ -297,3 +298,53 @@ class MagicFormula:
         if "Dx" in d:
             out["Dx"] = np.abs(d["Dx"])
         return out
+
+
+def sample_magic_formula(
+    mf: MagicFormula,
+    Fz: Any = None,
+    *,
+    alpha_max_deg: float = 12.0,
+    kappa_max: float = 0.25,
+    n: int = 49,
+    gamma: float = 0.0,
+    channels: tuple[str, ...] = ("Fy", "Mz"),
+    convention: str = "iso",
+) -> tuple[Measurements, ...]:
+    """The Magic Formula's pure-slip curves as measurements in the book's axes, at the loads
+    ``Fz`` (N; default FNOMIN): Fy and/or Mz against α over ±``alpha_max_deg`` (κ = 0) and, when
+    "Fx" is in ``channels``, Fx against κ over ±``kappa_max`` (α = 0); ``n`` points per curve.
+    Refuses a file whose cornering stiffness has the wrong sign for ``convention``."""
+    conv = check_convention(convention)
+    bad = [c for c in channels if c not in ("Fx", "Fy", "Mz")]
+    if bad or not channels:
+        raise ValueError(f"channels = {channels!r}: valid: a non-empty subset of Fx, Fy, Mz")
+    if not (isinstance(n, int) and 5 <= n <= 10_001):
+        raise ValueError(f"n = {n!r} is out of range; valid range: integer 5..10001")
+    if not (0.0 < alpha_max_deg < 89.0) or not (0.0 < kappa_max < 1.0):
+        raise ValueError("alpha_max_deg must be in (0, 89) deg and kappa_max in (0, 1)")
+    loads = np.atleast_1d(np.asarray(mf.tir["FNOMIN"] if Fz is None else Fz, dtype=float))
+    if loads.ndim != 1 or not np.all(np.isfinite(loads)) or np.any(loads <= 0.0):
+        raise ValueError(f"Fz = {Fz!r}: valid: loads > 0 N")
+    src = f"{mf.tir.source} ({mf.tir.format})"
+    c = mf.book_characteristics(loads, gamma, conv)
+    if np.any(np.asarray(c["Kya"]) <= 0.0):
+        raise ValueError(
+            f"{mf.tir.source}: the cornering stiffness in the book's axes is not positive after reading "
+            f"the file in the {conv!r} convention; "
+            "valid: a file in the ISO/TYDEX axes of MF property files (PKY1 < 0)"
+        )
+    out = []
+    lat = [ch for ch in channels if ch in ("Fy", "Mz")]
+    if lat:
+        a = np.deg2rad(np.linspace(-alpha_max_deg, alpha_max_deg, n))
+        A, F = (x.ravel() for x in np.meshgrid(a, loads))
+        b = mf.book(np.zeros_like(A), A, F, gamma, conv)
+        zero = np.zeros_like(A)
+        out.append(Measurements(src, conv, zero, A, np.full_like(A, gamma), F, **{ch: b[ch] for ch in lat}))
+    if "Fx" in channels:
+        k = np.linspace(-kappa_max, kappa_max, n)
+        K, F = (x.ravel() for x in np.meshgrid(k, loads))
+        b = mf.book(K, np.zeros_like(K), F, gamma, conv)
+        out.append(Measurements(src, conv, K, np.zeros_like(K), np.full_like(K, gamma), F, Fx=b["Fx"]))
+    return tuple(out)
