@@ -15,6 +15,12 @@ what the explorer's export control writes, without a browser (the 3D view drawn 
 matplotlib), with a progress bar on stderr. ``patchviz figures --out DIR [--grid N_XI N_ETA]``
 renders every preset that reproduces a figure of the book as a PNG and writes ``index.md``
 beside them (the numbers the book prints against the values computed).
+
+``patchviz fit DATA --out FITTED.toml [--convention iso|sae|book] [--params C_sigma,mu,...]
+[--fz F1,F2,...] [--weight uniform|slope] [--loss linear|soft_l1|huber|cauchy|arctan] [--base
+SCENARIO] [--json]`` fits brush parameters to a CSV of measurements or a Magic Formula ``.tir``
+(:mod:`patchviz.tyres.fit`) and writes the fitted scenario; ``patchviz compare SCENARIO DATA
+[--out DIR]`` writes the overlay plots (PNG, SVG) and a residual table.
 """
 
 from __future__ import annotations
@@ -152,6 +158,89 @@ def build_parser() -> argparse.ArgumentParser:
                    help="solve every figure on this grid (default: each preset's own)")  # fmt: skip
     f.add_argument("--only", default=None, metavar="LIST", help="comma-separated figures, e.g. 3.1,4.2")
     f.set_defaults(func=_cmd_figures)
+
+    ft = sub.add_parser(
+        "fit",
+        help="fit brush parameters to measurements (CSV) or a Magic Formula file (.tir)",
+        description="Fit brush-tyre parameters by bounded least squares to a CSV of measurements (units "
+        "in brackets in the header) or to the curves of a Magic Formula property file (.tir), and write "
+        "the fitted scenario. Prints the values with 95 %% intervals, the residuals and the fitted "
+        "cornering stiffness and mu Fz (beside the Magic Formula's Kya and Dy for a .tir).",
+    )
+    ft.add_argument("data", metavar="DATA", help="a .csv of measurements or a .tir Magic Formula file")
+    ft.add_argument("--out", required=True, metavar="FITTED.toml", help="the fitted scenario (.toml, .json)")
+    ft.add_argument(
+        "--convention",
+        choices=("iso", "sae", "book"),
+        default=None,
+        help="sign convention of DATA (default: the CSV's '# convention:' line, else book; iso for a .tir)",
+    )
+    ft.add_argument(
+        "--params",
+        default=None,
+        metavar="LIST",
+        help="comma-separated parameters to fit (default: C_sigma,mu, with a when Mz is fitted, and the "
+        "load laws C_sigma_exponent,mu_slope(,a_exponent) for several loads); valid: C_sigma, k, kx, ky, "
+        "mu, a, b, a_exponent, mu_slope, C_sigma_exponent",
+    )
+    ft.add_argument(
+        "--fz",
+        default=None,
+        metavar="LIST",
+        help="comma-separated loads in N: the CSV points to fit (within 5 %%) or the loads at which the "
+        ".tir is sampled (default FNOMIN); the first is the reference load of the load laws",
+    )
+    ft.add_argument(
+        "--weight",
+        choices=("uniform", "slope"),
+        default="uniform",
+        help="uniform: every point alike (favours the peak); slope: the stiffness from the slope at "
+        "|alpha| <= 2 deg first, then the rest",
+    )
+    ft.add_argument(
+        "--loss",
+        choices=("linear", "soft_l1", "huber", "cauchy", "arctan"),
+        default="linear",
+        help="least-squares loss (the robust ones damp outliers; default linear)",
+    )
+    ft.add_argument(
+        "--channels",
+        default=None,
+        metavar="LIST",
+        help=".tir only: the Magic Formula curves to fit, of Fx,Fy,Mz (default Fy)",
+    )
+    ft.add_argument(
+        "--base",
+        default="default",
+        metavar="SCENARIO",
+        help="scenario whose other parameters are kept (default: the embedded default)",
+    )
+    ft.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    ft.set_defaults(func=_cmd_fit)
+
+    cp = sub.add_parser(
+        "compare",
+        help="plots of measurements or a .tir beside a scenario's brush tyre, with residuals",
+        description="Overlay a CSV of measurements or a Magic Formula file on the Gough plots of a "
+        "scenario's brush tyre at its load (PNG and SVG, matplotlib) and write the residual table (CSV "
+        "and Markdown).",
+    )
+    cp.add_argument("scenario", metavar="SCENARIO", help="a .toml or .json scenario file, or 'default'")
+    cp.add_argument("data", metavar="DATA", help="a .csv of measurements or a .tir Magic Formula file")
+    cp.add_argument("--out", default=None, metavar="DIR", help="output folder (default: compare-<DATA name>)")
+    cp.add_argument("--convention", choices=("iso", "sae", "book"), default=None, help="convention of DATA")
+    cp.add_argument(
+        "--fz",
+        type=float,
+        default=None,
+        metavar="N",
+        help="load of the plots in N (default: the scenario's); a .tir is sampled there",
+    )
+    cp.add_argument(
+        "--channels", default="Fx,Fy,Mz", metavar="LIST", help=".tir only: curves to draw (default Fx,Fy,Mz)"
+    )
+    cp.add_argument("--formats", default="png,svg", metavar="LIST", help="comma-separated: png, svg")
+    cp.set_defaults(func=_cmd_compare)
     return parser
 
 
@@ -488,6 +577,145 @@ def _cmd_figures(args: argparse.Namespace) -> int:
     _print(f"wrote {len(entries)} figure(s) and index.md to {out}")
     for b in bad:
         print(f"patchviz: note: differs from the book: {b}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _float_list(text: str | None, what: str) -> list[float] | None:
+    if text is None:
+        return None
+    out = []
+    for part in text.split(","):
+        try:
+            x = float(part)
+        except ValueError:
+            raise ValueError(
+                f"{what} {text!r}: {part.strip()!r} is not a number; valid: e.g. 3000,4000,5000"
+            ) from None
+        if not (math.isfinite(x) and x > 0):
+            raise ValueError(f"{what} {text!r}: {part.strip()} is out of range; valid range: > 0 N")
+        out.append(x)
+    return out
+
+
+def _check_out_file(out: str, data: str) -> Any:
+    from pathlib import Path
+
+    p = Path(out)
+    if p.suffix.lower() not in (".toml", ".json"):
+        raise ValueError(
+            f"--out {out}: unsupported scenario file type {p.suffix or '(no suffix)'!r}; valid: .toml, .json"
+        )
+    if p.exists() and p.resolve() == Path(data).resolve():
+        raise ValueError(f"--out {out} is the data file; valid: another file")
+    if p.exists() and not p.is_file():
+        raise ValueError(f"--out {out}: not a regular file")
+    if not p.parent.is_dir():
+        raise ValueError(f"--out {out}: the folder {p.parent} does not exist")
+    return p
+
+
+def _write_atomic(path: Any, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it (never half a file)."""
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=".patchviz-", suffix=path.suffix, dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def format_fit_table(result: Any, data: Any, out: str) -> str:
+    """A readable summary of a :class:`patchviz.tyres.fit.FitResult`."""
+    lines = [f"brush fit to {data.source}: {result.n_points} points, loads "
+             + ", ".join(f"{f:g}" for f in data.loads) + f" N (reference {result.Fz_ref:g} N), "
+             f"{result.loss} loss, {result.weight} weight", ""]  # fmt: skip
+    lines.append(f"  {'parameter':<18}{'value':>14}  {'95 % interval':<30} unit")
+    for n in result.names:
+        ci = result.ci95[n]
+        ci_text = "not identifiable" if ci is None else f"[{ci[0]:.6g}, {ci[1]:.6g}]"
+        lines.append(f"  {n:<18}{result.values[n]:>14.6g}  {ci_text:<30} {result.units[n]}")
+    lines += ["", f"  {'residual':<18}{'RMS':>14}  {'max':>12}  {'RMS %':>7}  {'max %':>7}  (of the peak)"]
+    for c, r in result.residuals.items():
+        lines.append(f"  {c + ' (' + r.unit + ')':<18}{r.rms:>14.4g}  {r.max:>12.4g}  {r.rms_percent:>7.2f}  "
+                     f"{r.max_percent:>7.2f}")  # fmt: skip
+    if result.comparison:
+        mf = result.comparison[0].Kya is not None
+        head = f"  {'Fz (N)':>10}  {'C_sigma (N/rad)':>16}  {'mu Fz (N)':>10}"
+        lines += ["", head + (f"  {'MF Kya (N/rad)':>15}  {'MF Dy (N)':>10}" if mf else "")]
+        for row in result.comparison:
+            line = f"  {row.Fz:>10.5g}  {row.C_sigma:>16.6g}  {row.mu_Fz:>10.6g}"
+            if mf:
+                line += f"  {row.Kya:>15.6g}  {row.Dy:>10.6g}"
+            lines.append(line)
+    if result.favours:
+        lines += ["", "  " + result.favours]
+    lines += ["", f"wrote {out}"]
+    return "\n".join(lines)
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    try:
+        from .tyres.fit import fit_brush
+        from .tyres.sources import load_tyre_data
+
+        out = _check_out_file(args.out, args.data)
+        fz = _float_list(args.fz, "--fz")
+        channels = None
+        if args.channels is not None:
+            channels = tuple(c.strip() for c in args.channels.split(",") if c.strip())
+        data = load_tyre_data(args.data, convention=args.convention, fz=fz, channels=channels)
+        base = _load(args.base)
+        params = None if args.params is None else [p for p in args.params.split(",")]
+        result = fit_brush(data.datasets, base, params, loss=args.loss, weight=args.weight,
+                           Fz_ref=fz[0] if fz else None, reference=data.mf)  # fmt: skip
+        from .scenario import dumps_scenario
+
+        text = dumps_scenario(result.scenario, out.suffix.lower()[1:])
+        summary_d = result.summary(str(out))
+        payload = json.dumps(summary_d, indent=2, allow_nan=False)  # refuses NaN/inf before writing
+        _write_atomic(out, text)
+    except (ValueError, OSError, NotImplementedError) as e:
+        return _fail(e)
+    for note in (*data.notes, *result.warnings):
+        print(f"patchviz: warning: {' '.join(str(note).split())}", file=sys.stderr)
+    _print(payload if args.json else format_fit_table(result, data, str(out)))
+    return EXIT_OK
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    try:
+        from .export.compare import compare_files, residual_table_md
+        from .tyres.overlay import overlay
+        from .tyres.sources import load_tyre_data
+
+        formats = tuple(f.strip().lower() for f in args.formats.split(",") if f.strip())
+        scn = _load(args.scenario)
+        fz = args.fz if args.fz is not None else scn.tyre.Fz
+        if not (math.isfinite(fz) and fz > 0):
+            raise ValueError(f"--fz {args.fz}: valid range: > 0 N")
+        is_tir = args.data.lower().endswith(".tir")
+        channels = tuple(c.strip() for c in args.channels.split(",") if c.strip())
+        data = load_tyre_data(
+            args.data, convention=args.convention, fz=[fz] if is_tir else None, channels=channels
+        )
+        files = compare_files(scn, data, fz, formats=formats)
+        out = _out_dir(args.out or f"compare-{Path(args.data).stem}")
+        for name, blob in files.items():
+            (out / name).write_bytes(blob)
+        table = residual_table_md(overlay(scn, data, fz), scn)
+    except (ValueError, OSError, NotImplementedError) as e:
+        return _fail(e)
+    _print(table + f"\nwrote {len(files)} file(s) to {out}")
     return EXIT_OK
 
 

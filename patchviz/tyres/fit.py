@@ -543,9 +543,8 @@ def fit_brush(
     base = default_scenario() if base is None else base
     if not isinstance(base, Scenario):
         raise ValueError(f"base = {base!r} is not a Scenario")
-    base = Scenario(
-        meta=base.meta, tyre=base.tyre, slip=base.slip, solve=base.solve, tyre_spec=base.tyre_spec
-    )
+    # a fresh scenario: the base's tyre (its [load] laws applied), slip and solver options
+    base = Scenario(meta={}, tyre=base.tyre, slip=base.slip, solve=base.solve, tyre_spec=base.tyre_spec)
     groups = _groups(datasets, base)
     loads = sorted({g.Fz for g in groups})
     merged = [f for f in loads if not any(abs(f / x - 1) <= 0.03 for x in loads if x < f)]
@@ -718,3 +717,29 @@ def synthetic_data(
             out[c] = out[c] + rng.normal(0.0, noise * float(np.max(np.abs(out[c]))), out[c].size)
     zero = np.zeros_like(al)
     return Measurements("synthetic", "book", zero, al, zero, fzs, **out)
+
+
+def brush_residuals(
+    scenario: Scenario, data: Measurements | Sequence[Measurements]
+) -> tuple[dict[str, ChannelResidual], list[dict[str, np.ndarray]]]:
+    """The residuals of ``scenario``'s brush tyre against ``data`` (each load group solved at its
+    mean load, a [load] section followed): per channel, and the model values at the points of
+    each dataset (dicts of Fx, Fy, Mz arrays in the datasets' point order)."""
+    datasets = (data,) if isinstance(data, Measurements) else tuple(data)
+    base = Scenario(meta={}, tyre=scenario.tyre, slip=scenario.slip, solve=scenario.solve, load=scenario.load)
+    groups = _groups(datasets, base)
+    models: list[dict[str, np.ndarray]] = []
+    for g in groups:
+        Fx, Fy, Mz = api.brush_model(base.with_tyre(Fz=g.Fz))(g.sx, g.sy, g.pg, np.zeros_like(g.sx))
+        models.append({"Fx": np.asarray(Fx, dtype=float), "Fy": np.asarray(Fy, dtype=float),
+                       "Mz": np.asarray(Mz, dtype=float)})  # fmt: skip
+    per_point: list[dict[str, np.ndarray]] = []
+    k = 0
+    for d in datasets:
+        out = {c: np.zeros(d.n_points) for c in CHANNELS}
+        for _, idx in d.load_groups():
+            for c in CHANNELS:
+                out[c][idx] = models[k][c]
+            k += 1
+        per_point.append(out)
+    return _channel_residuals(groups, models), per_point

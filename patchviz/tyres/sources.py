@@ -93,7 +93,7 @@ def tyre_data_from_text(
 ) -> TyreData:
     """:class:`TyreData` of the content of a ``.csv`` or ``.tir`` file called ``name`` (e.g. an
     upload). ``fz``: the loads to keep (CSV, within 5 %) or to sample (``.tir``); ``channels``:
-    the Magic Formula curves to sample (default Fy and Mz)."""
+    the Magic Formula curves to sample (default Fy)."""
     loads = _loads(fz)
     if _suffix(name) == ".csv":
         m = parse_measurements(text, name, convention)
@@ -101,7 +101,7 @@ def tyre_data_from_text(
             m = _select_loads(m, loads)
         return TyreData(name, (m,))
     mf = MagicFormula(parse_tir(text, name))
-    sets = sample_magic_formula(mf, loads, channels=channels or ("Fy", "Mz"), convention=convention or "iso")
+    sets = sample_magic_formula(mf, loads, channels=channels or ("Fy",), convention=convention or "iso")
     return TyreData(name, sets, mf)
 
 
@@ -120,5 +120,5 @@ def load_tyre_data(
             m = _select_loads(m, loads)
         return TyreData(str(p), (m,))
     mf = MagicFormula(read_tir(p))
-    sets = sample_magic_formula(mf, loads, channels=channels or ("Fy", "Mz"), convention=convention or "iso")
+    sets = sample_magic_formula(mf, loads, channels=channels or ("Fy",), convention=convention or "iso")
     return TyreData(str(p), sets, mf)
