@@ -215,6 +215,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SCENARIO",
         help="scenario whose other parameters are kept (default: the embedded default)",
     )
+    ft.add_argument(
+        "--transient-model",
+        choices=("two_regime", "single_contact_point"),
+        default="two_regime",
+        help="transient data (a CSV with s [m] or t [s]): the relaxation length that gives the carcass "
+        "stiffness, lambda = a + C_sigma/C' (6.55) or C_sigma/C' (6.11)",
+    )
     ft.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     ft.set_defaults(func=_cmd_fit)
 
@@ -661,12 +668,49 @@ def format_fit_table(result: Any, data: Any, out: str) -> str:
     return "\n".join(lines)
 
 
+def _fit_transient(args: argparse.Namespace, out: Any, text: str) -> int:
+    """``patchviz fit`` of a transient CSV: the carcass stiffness from the relaxation length."""
+    from .scenario import dumps_scenario
+    from .tyres.relaxation import fit_relaxation, parse_transient
+
+    data = parse_transient(text, args.data, args.convention)
+    r = fit_relaxation(data, _load(args.base), args.transient_model)
+    payload = json.dumps(r.summary(str(out)), indent=2, allow_nan=False)
+    _write_atomic(out, dumps_scenario(r.scenario, out.suffix.lower()[1:]))
+    for w in r.warnings:
+        print(f"patchviz: warning: {w}", file=sys.stderr)
+    if args.json:
+        _print(payload)
+        return EXIT_OK
+    ci = "not bounded" if r.carcass_ci95 is None else f"[{r.carcass_ci95[0]:.6g}, {r.carcass_ci95[1]:.6g}]"
+    lo, hi = r.relaxation_ci95
+    eq = "(6.55)" if args.transient_model == "two_regime" else "(6.11)"
+    _print("\n".join([
+        f"relaxation fit to {data.source}: {r.n_points} samples of {r.channel} against s",
+        f"  relaxation length  {r.relaxation_length:.6g} m  [{lo:.6g}, {hi:.6g}]",
+        f"  steady force       {r.F_inf:.6g} N",
+        f"  {r.carcass_name} {eq:<14}{r.carcass:.6g} N/m  {ci}",
+        f"  residual RMS       {r.residual.rms:.4g} N ({r.residual.rms_percent:.2f} % of the peak)",
+        "", f"wrote {out}",
+    ]))  # fmt: skip
+    return EXIT_OK
+
+
 def _cmd_fit(args: argparse.Namespace) -> int:
     try:
         from .tyres.fit import fit_brush
         from .tyres.sources import load_tyre_data
 
         out = _check_out_file(args.out, args.data)
+        if args.data.lower().endswith(".csv"):
+            from pathlib import Path
+
+            from .scenario import decode_limited_text, read_limited_bytes
+            from .tyres.relaxation import is_transient_csv
+
+            text = decode_limited_text(read_limited_bytes(Path(args.data), "data file"), args.data, "CSV")
+            if is_transient_csv(text):
+                return _fit_transient(args, out, text)
         fz = _float_list(args.fz, "--fz")
         channels = None
         if args.channels is not None:
