@@ -58,3 +58,12 @@ def test_upload_text_round_trip_and_bad_input():
         overlay(default_scenario(), m)
     with pytest.raises(ValueError, match=r"up\.xlsx: unsupported tyre data file type"):
         tyre_data_from_text("", "up.xlsx")
+
+
+def test_uploads_as_bytes_are_limited_to_1_mb():
+    good = b"alpha [deg], Fz [N], Fy [N]\n1, 4000, 900\n2, 4000, 1700\n"
+    assert tyre_data_from_text(good, "up.csv").n_points == 2
+    with pytest.raises(ValueError, match=r"up\.csv: too large .*1 MB"):
+        tyre_data_from_text(good + b"#" + b"x" * 1_000_001, "up.csv")
+    with pytest.raises(ValueError, match="not UTF-8"):
+        tyre_data_from_text(b"\xff\xfe alpha", "up.tir")

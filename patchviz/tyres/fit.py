@@ -561,7 +561,9 @@ def fit_brush(
     base = base.with_tyre(Fz=Fz_ref)
     init: dict[str, float] = {}
     for n in sorted(names, key=lambda n: ("mu", "a").index(n) if n in ("mu", "a") else 2):
-        init[n] = _initial(n, groups, base, Fz_ref, init)
+        lo, hi = REGISTRY[n].bounds
+        v = _initial(n, groups, base, Fz_ref, init)
+        init[n] = min(max(v, lo), hi) if math.isfinite(v) else 0.5 * (lo + hi)  # inside the bounds
     report(0.05, "fitting")
     warnings: list[str] = []
     stages: list[tuple[tuple[str, ...], str]]

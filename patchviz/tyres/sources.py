@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..scenario import decode_limited_text
 from .magic_formula import MagicFormula, sample_magic_formula
 from .measurements import Measurements, load_measurements, parse_measurements
 from .tir import parse_tir, read_tir
@@ -85,7 +86,7 @@ def _select_loads(m: Measurements, fz: np.ndarray, tolerance: float = 0.05) -> M
 
 
 def tyre_data_from_text(
-    text: str,
+    text: str | bytes,
     name: str,
     convention: str | None = None,
     fz: Any = None,
@@ -93,7 +94,10 @@ def tyre_data_from_text(
 ) -> TyreData:
     """:class:`TyreData` of the content of a ``.csv`` or ``.tir`` file called ``name`` (e.g. an
     upload). ``fz``: the loads to keep (CSV, within 5 %) or to sample (``.tir``); ``channels``:
-    the Magic Formula curves to sample (default Fy)."""
+    the Magic Formula curves to sample (default Fy). Bytes (an upload) are decoded as UTF-8 text
+    of at most 1 MB (:func:`patchviz.scenario.decode_limited_text`)."""
+    _suffix(name)
+    text = decode_limited_text(text, name, "CSV or .tir")
     loads = _loads(fz)
     if _suffix(name) == ".csv":
         m = parse_measurements(text, name, convention)
