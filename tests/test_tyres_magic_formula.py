@@ -243,3 +243,13 @@ def test_big_tir_and_missing_coefficients(tmp_path):
                      "[DIMENSION]\nUNLOADED_RADIUS = 0.3\n", "bare.tir")  # fmt: skip
     with pytest.raises(ValueError, match="bare.tir: Fy0 needs PCY1, PDY1, PKY1"):
         MagicFormula(bare).fy0(0.1, 4000.0)
+
+
+def test_mf61_degressive_friction_scaling_of_the_vertical_shift():
+    # MF 6.1: SVy = Fz (PVY1 + PVY2 dfz) LVY λ′μy with λ′μy = 10 LMUY/(1 + 9 LMUY) (4.E8), (4.E29);
+    # LMUY = 0.5 gives λ′μy = 5/5.5 = 0.909091; at Fz = Fz0, γ = 0: SVy = 4000 * 0.01 * 0.909091
+    m = MagicFormula(parse_tir(TEXT.replace("'PAC2002'", "'MF_61'"), "m.tir").with_values(LMUY=0.5))
+    assert float(m.characteristics(4000.0)["SVy"]) == pytest.approx(4000.0 * 0.01 * 5.0 / 5.5, rel=1e-12)
+    # PAC2002 scales it with LMUY itself: 4000 * 0.01 * 0.5
+    p = MagicFormula(parse_tir(TEXT, "p.tir").with_values(LMUY=0.5))
+    assert float(p.characteristics(4000.0)["SVy"]) == pytest.approx(20.0, rel=1e-12)

@@ -114,7 +114,8 @@ class MagicFormula:
         Kx = Fz * (t["PKX1"] + t["PKX2"] * dfz) * np.exp(t["PKX3"] * dfz)
         Kx = Kx * (1.0 + t["PPX1"] * dpi + t["PPX2"] * dpi**2) * t["LKX"]  # (4.E15)
         Bx = Kx / (Cx * Dx + _EPS)  # (4.E16)
-        SVx = Fz * (t["PVX1"] + t["PVX2"] * dfz) * t["LVX"] * t["LMUX"]  # (4.E18)
+        lmux = t["LMUX"] if self.family == "5.2" else 10.0 * t["LMUX"] / (1.0 + 9.0 * t["LMUX"])  # (4.E8)
+        SVx = Fz * (t["PVX1"] + t["PVX2"] * dfz) * t["LVX"] * lmux  # (4.E18)
         Fx0 = _mf(Bx, Cx, Dx, Ex, kx) + SVx  # (4.E9)
         return {"Fx0": Fx0, "Kx": Kx, "Dx": Dx, "Bx": Bx, "Cx": np.asarray(Cx), "Ex": Ex, "SHx": SHx,
                 "SVx": SVx}  # fmt: skip
