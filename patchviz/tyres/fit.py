@@ -333,8 +333,8 @@ class _Problem:
         over: list[tuple[str, str, Any]] = []
         for name, x in v.items():
             sec, key = REGISTRY[name].key.split(".", 1)
-            if sec == "tyre":
-                over.append(("tyre", key, x))
+            if sec != "load":  # [load] is assembled below; any other section by its key
+                over.append((sec, key, x))
         scn = self.base.with_overrides(over) if over else self.base
         if not self.laws:
             return scn
