@@ -655,8 +655,13 @@ def format_fit_table(result: Any, data: Any, out: str) -> str:
                      f"{r.max_percent:>7.2f}")  # fmt: skip
     if result.comparison:
         mf = result.comparison[0].Kya is not None
-        head = f"  {'Fz (N)':>10}  {'C_sigma (N/rad)':>16}  {'mu Fz (N)':>10}"
-        lines += ["", head + (f"  {'MF Kya (N/rad)':>15}  {'MF Dy (N)':>10}" if mf else "")]
+        k, dn = result.comparison[0].mf_names
+        unit = "N/rad" if k == "Kya" else "N"
+        head = f"  {'Fz (N)':>10}  {'C_sigma (' + unit + ')':>16}  {'mu Fz (N)':>10}"
+        lines += [
+            "",
+            head + (f"  {'MF ' + k + ' (' + unit + ')':>15}  {'MF ' + dn + ' (N)':>10}" if mf else ""),
+        ]
         for row in result.comparison:
             line = f"  {row.Fz:>10.5g}  {row.C_sigma:>16.6g}  {row.mu_Fz:>10.6g}"
             if mf:

@@ -182,3 +182,25 @@ def test_result_dicts_are_finite_json():
     assert set(s) == {"params", "rms", "n_points", "scenario"}
     assert set(s["params"]["mu"]) == {"value", "ci95", "unit"} and s["n_points"] == 41
     assert set(s["rms"]["Fy"]) == {"value", "unit", "percent_of_peak"}
+
+
+def test_mz_alone_leaves_a_combination_free():
+    # Mz = -mu Fz a theta (1 - theta)^3, theta = sigma C_sigma/(3 mu Fz) (3.31): only mu a and C_sigma/mu
+    r = fit_brush(synthetic_data(_truth(), ALPHA, channels=("Mz",)), params=["C_sigma", "mu", "a"])
+    assert all(r.ci95[n] is None for n in ("C_sigma", "mu", "a"))
+    assert any("C_sigma, mu, a are not identifiable one by one" in w for w in r.warnings)
+    assert r.values["mu"] * r.values["a"] == pytest.approx(0.95 * 0.07, rel=1e-6)
+    assert r.values["C_sigma"] / r.values["mu"] == pytest.approx(5.0e4 / 0.95, rel=1e-6)
+
+
+def test_longitudinal_mf_data_compare_with_kx_and_dx():
+    td = load_tyre_data(TIR, channels=("Fx",))
+    r = fit_brush(td.datasets, reference=td.mf)
+    (row,) = r.comparison
+    c = MagicFormula(read_tir(TIR)).characteristics(4000.0)
+    assert row.mf_names == ("Kx", "Dx") and row.Kya == pytest.approx(float(c["Kx"]))
+    assert row.Dy == pytest.approx(float(c["Dx"])) and "MF's Dx" in r.favours
+    s = fit_brush(td.datasets, reference=td.mf, weight="slope")
+    # 49 samples over |kappa| <= 0.25 leave two points in |kappa| <= 0.02: a secant slope, 1.2 % low
+    assert s.comparison[0].C_sigma == pytest.approx(float(c["Kx"]), rel=0.02)
+    assert abs(s.comparison[0].C_sigma / float(c["Kx"]) - 1) < abs(row.C_sigma / float(c["Kx"]) - 1)

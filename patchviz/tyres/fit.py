@@ -144,16 +144,25 @@ class ChannelResidual:
 class LoadComparison:
     """At one load: the fitted brush tyre's cornering stiffness Cσ (N/rad, the slope of Fy(α)
     at 0, (1.10), (1.11), (3.14)) and peak μFz (N), beside the Magic Formula's Kyα and Dy (book
-    axes) when the data came from one."""
+    axes) when the data came from one. For longitudinal data only (``channel`` "Fx") the fields
+    ``Kya`` and ``Dy`` hold the MF's Kxκ and Dx, and ``C_sigma`` is Cσx."""
 
     Fz: float
     C_sigma: float
     mu_Fz: float
     Kya: float | None = None
     Dy: float | None = None
+    channel: str = "Fy"
+
+    @property
+    def mf_names(self) -> tuple[str, str]:
+        """The MF quantities beside C_sigma and mu Fz: ("Kya", "Dy"), or ("Kx", "Dx") for Fx data."""
+        return ("Kya", "Dy") if self.channel == "Fy" else ("Kx", "Dx")
 
     def to_dict(self) -> dict[str, Any]:
-        return {"Fz": self.Fz, "C_sigma": self.C_sigma, "mu_Fz": self.mu_Fz, "Kya": self.Kya, "Dy": self.Dy}
+        k, d = self.mf_names
+        return {"Fz": self.Fz, "C_sigma": self.C_sigma, "mu_Fz": self.mu_Fz, k: self.Kya, d: self.Dy,
+                "channel": self.channel}  # fmt: skip
 
 
 def _ci_list(ci: tuple[float, float] | None) -> list[float] | None:
@@ -455,21 +464,27 @@ def _solve(prob: _Problem, x0: np.ndarray, loss: str, f_scale: float) -> Any:
     )  # fmt: skip
 
 
-def _covariance(J: np.ndarray, r: np.ndarray, weighted: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """(covariance of the fitted parameters, bool array: identifiable) from the Jacobian; with
-    ``weighted`` the residuals are already divided by their standard errors (s² = 1)."""
+def _covariance(
+    J: np.ndarray, r: np.ndarray, weighted: bool = False
+) -> tuple[np.ndarray, np.ndarray, list[tuple[int, ...]]]:
+    """(covariance of the fitted parameters, bool array: identifiable, the parameters involved in
+    each direction the data do not fix) from the Jacobian; with ``weighted`` the residuals are
+    already divided by their standard errors (s² = 1)."""
     m, n = J.shape
     if m == 0 or n == 0:
-        return np.zeros((n, n)), np.zeros(n, dtype=bool)
+        return np.zeros((n, n)), np.zeros(n, dtype=bool), [tuple(range(n))] if n else []
     U, S, Vt = np.linalg.svd(J, full_matrices=False)
     s2 = 1.0 if weighted else float(r @ r) / max(m - n, 1)
     ok = S > RANK_TOLERANCE * (S[0] if S.size and S[0] > 0 else 1.0)
     ident = np.ones(n, dtype=bool)
+    free: list[tuple[int, ...]] = []
     for k in np.nonzero(~ok)[0]:
-        ident &= np.abs(Vt[k]) <= 0.3
+        involved = np.abs(Vt[k]) > 0.3
+        ident &= ~involved
+        free.append(tuple(int(i) for i in np.nonzero(involved)[0]))
     inv = np.where(ok, 1.0 / np.where(ok, S, 1.0) ** 2, 0.0)
     cov = (Vt.T * inv) @ Vt * s2
-    return cov, ident
+    return cov, ident, free
 
 
 # ---------------------------------------------------------------------------------------------
@@ -581,6 +596,7 @@ def fit_brush(
     cov = np.zeros((len(names), len(names)))
     ident = np.ones(len(names), dtype=bool)
     nfev = 0
+    free_sets: list[tuple[str, ...]] = []
     for i, (stage, mask) in enumerate(stages):
         fixed = {n: values[n] for n in names if n not in stage}
         cls = _SlopeProblem if mask == "small" else _Problem
@@ -589,7 +605,10 @@ def fit_brush(
         sol = _solve(prob, x0, "linear" if mask == "small" else loss, f_scale)
         nfev += int(sol.nfev)
         values.update(prob.values(sol.x))
-        c, ok = _covariance(np.asarray(sol.jac), np.asarray(prob.residuals(sol.x)), weighted=mask == "small")
+        c, ok, free = _covariance(
+            np.asarray(sol.jac), np.asarray(prob.residuals(sol.x)), weighted=mask == "small"
+        )
+        free_sets += [tuple(stage[i] for i in f) for f in free if f]
         pos = [names.index(n) for n in stage]
         cov[np.ix_(pos, pos)] = c
         ident[pos] = ok
@@ -621,10 +640,19 @@ def fit_brush(
         corr = cov / np.outer(sd, sd)
     corr = np.where(np.isfinite(corr), corr, 0.0)
     np.fill_diagonal(corr, 1.0)
-    for j, n in enumerate(names):
-        if not ident[j]:
+    for f in dict.fromkeys(free_sets):
+        if len(f) == 1:
+            n = f[0]
             hint = " (e.g. a from Fy(alpha) alone: add Mz data)" if n in ("a", "a_exponent", "b") else ""
-            warnings.append(f"{n} is not identifiable from these data{hint}; its value is the starting guess")
+            warnings.append(
+                f"{n} is not identifiable from these data: it does not affect them{hint}; "
+                "its value is the starting guess"
+            )
+        else:
+            warnings.append(
+                f"{', '.join(f)} are not identifiable one by one from these data: a combination of them is "
+                "free (fix one of them or add data); no intervals for them"
+            )
     for i in range(len(names)):
         for j in range(i + 1, len(names)):
             if ident[i] and ident[j] and abs(corr[i, j]) > CORRELATION_WARNING:
@@ -633,7 +661,7 @@ def fit_brush(
                     "not separately identifiable from these data"
                 )
     residuals = _channel_residuals(groups, models)
-    comparison, favours = _compare(scn, merged, reference)
+    comparison, favours = _compare(scn, merged, reference, "Fy" if has & {"Fy", "Mz"} else "Fx")
     meta = {"title": f"brush tyre fitted to {datasets[0].source}"[:200],
             "description": f"patchviz fit of {', '.join(names)} ({loss} loss, {weight} weight) to "
                            f"{sum(d.n_points for d in datasets)} points; reference load {Fz_ref:g} N",
@@ -667,27 +695,36 @@ def _channel_residuals(
 
 
 def _compare(
-    scn: Scenario, loads: list[float], mf: MagicFormula | None
+    scn: Scenario, loads: list[float], mf: MagicFormula | None, channel: str = "Fy"
 ) -> tuple[tuple[LoadComparison, ...], str]:
+    """Per load: the brush tyre's slip stiffness and μFz beside the MF's: Kyα and Dy for lateral
+    data (``channel`` "Fy"), Kxκ and Dx for longitudinal data only ("Fx")."""
+    lateral = channel != "Fx"
     rows = []
     for fz in loads:
         t = scn.with_tyre(Fz=fz).tyre
-        kya = dy = None
+        k = d = None
         if mf is not None:
             ch = mf.book_characteristics(fz)
-            kya, dy = float(ch["Kya"]), float(ch["Dy"])
-        rows.append(LoadComparison(float(fz), float(t.C_sigma_y), float(t.mu * fz), kya, dy))
-    if mf is None:
+            if lateral:
+                k, d = float(ch["Kya"]), float(ch["Dy"])
+            elif "Kx" in ch:
+                k, d = float(ch["Kx"]), float(ch["Dx"])
+        C = float(t.C_sigma_y if lateral else t.C_sigma_x)
+        rows.append(LoadComparison(float(fz), C, float(t.mu * fz), k, d, "Fy" if lateral else "Fx"))
+    if mf is None or rows[0].Kya is None:
         return tuple(rows), ""
+    ks, ds = ("Kya", "Dy") if lateral else ("Kx", "Dx")
     slope = max(abs(r.C_sigma / r.Kya - 1.0) for r in rows)
     peak = max(abs(r.mu_Fz / r.Dy - 1.0) for r in rows)
+    small = "|alpha| <= 2 deg" if lateral else "|kappa| <= 0.02"
     if slope <= peak:
-        text = (f"the fit favours the slope: C_sigma within {100 * slope:.1f} % of the MF's Kya, "
-                f"mu Fz within {100 * peak:.1f} % of its Dy")  # fmt: skip
+        text = (f"the fit favours the slope: C_sigma within {100 * slope:.1f} % of the MF's {ks}, "
+                f"mu Fz within {100 * peak:.1f} % of its {ds}")  # fmt: skip
     else:
-        text = (f"the fit favours the peak: mu Fz within {100 * peak:.1f} % of the MF's Dy, C_sigma "
-                f"{100 * slope:.1f} % from its Kya (a brush curve cannot match both the MF's slope and "
-                "shape; --weight slope fits |alpha| <= 2 deg first)")  # fmt: skip
+        text = (f"the fit favours the peak: mu Fz within {100 * peak:.1f} % of the MF's {ds}, C_sigma "
+                f"{100 * slope:.1f} % from its {ks} (a brush curve cannot match both the MF's slope and "
+                f"shape; --weight slope fits {small} first)")  # fmt: skip
     return tuple(rows), text
 
 

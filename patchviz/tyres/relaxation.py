@@ -224,7 +224,7 @@ def fit_relaxation(data: TransientData, base: Scenario, model: str = "two_regime
     bounds = ([-np.inf, math.log(1e-5)], [np.inf, math.log(1e3)])
     x0 = [f0, math.log(max(lam0, 1e-4))]
     sol = least_squares(res, x0, bounds=bounds, jac="3-point", xtol=1e-12, ftol=1e-12, gtol=1e-12)
-    cov, ok = _covariance(np.asarray(sol.jac), np.asarray(sol.fun))
+    cov, ok, _ = _covariance(np.asarray(sol.jac), np.asarray(sol.fun))
     sd = np.sqrt(np.clip(np.diag(cov), 0, None))
     f_inf, lam = float(sol.x[0]), math.exp(float(sol.x[1]))
     if not ok.all():
