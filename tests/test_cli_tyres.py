@@ -158,7 +158,8 @@ def test_compare_writes_plots_and_residuals(capsys, tmp_path, truth, iso_csv):
     assert "| Fy |" in text
     rc, text, err = run(capsys, "compare", "default", TIR, "--out", tmp_path / "mf", "--formats", "svg")
     assert rc == 0, err
-    expected = ["Fx_kappa.svg", "Fy_alpha.svg", "Mz_alpha.svg", "gough.svg", "residuals.csv", "residuals.md"]
+    expected = ["Fx_kappa.svg", "Fy_alpha.svg", "Mz_alpha.svg", "friction_circle.svg", "gough.svg"]
+    expected += ["residuals.csv", "residuals.md"]
     assert sorted(p.name for p in (tmp_path / "mf").iterdir()) == expected
 
 

@@ -67,3 +67,16 @@ def test_uploads_as_bytes_are_limited_to_1_mb():
         tyre_data_from_text(good + b"#" + b"x" * 1_000_001, "up.csv")
     with pytest.raises(ValueError, match="not UTF-8"):
         tyre_data_from_text(b"\xff\xfe alpha", "up.tir")
+
+
+def test_friction_circle_of_a_tir_has_brush_and_mf_curves():
+    data = tyre_data_from_text(TIR.read_text(), "car.tir", channels=("Fx", "Fy"))
+    ov = overlay(default_scenario().with_tyre(Fz=4000.0), data)
+    fc = ov.plot("friction_circle")
+    kinds = [s.kind for s in fc.series]
+    assert kinds == ["line", "dashed"] * 3
+    mf = fc.series[1]
+    fx, fy = data.mf.combined(mf_k := np.linspace(-0.25, 0.25, 121), np.deg2rad(2.0), 4000.0)
+    np.testing.assert_allclose(mf.x, fx)
+    np.testing.assert_allclose(mf.y, -fy)  # the book's Fy
+    assert mf_k.size == mf.x.size

@@ -2,8 +2,9 @@
 
 :func:`overlay` is a pure function (no plotting, no viser) for the explorer's Data tab and for
 ``patchviz compare``: at the operating load it returns, for each Gough plot — Fy(α), Mz(α),
-Fx(κ), Mz(Fy) (the Gough plot, Sect. 3.3) and, for combined-slip data, the friction circle
-Fy(Fx) — the measured points near that load (or the Magic Formula's curves), the brush curve
+Fx(κ), Mz(Fy) (the Gough plot, Sect. 3.3) and, for combined-slip data or a ``.tir`` sampled in
+Fx and Fy, the friction circle Fy(Fx) (Fig. 3.4; the MF's combined slip (4.E50), (4.E58)) — the
+measured points near that load (or the Magic Formula's curves), the brush curve
 (one :func:`patchviz.api.sweep` call per plot) and, with a ``.tir``, the MF curve; plus the
 residuals of every point (RMS and max, N and % of the peak).
 """
@@ -22,6 +23,7 @@ from .fit import ChannelResidual, brush_residuals
 from .sources import TyreData
 
 LOAD_MATCH = 0.05  # points within 5 % of the operating load are drawn
+MF_CIRCLE_ALPHAS_DEG = (2.0, 4.0, 8.0)  # the friction circle of a .tir: Fy(Fx) at these slip angles
 
 
 @dataclass(frozen=True)
@@ -175,6 +177,18 @@ def overlay(scenario: Scenario, data: TyreData, Fz: float | None = None, n: int 
                 Series(f"brush, α = {a:g} deg", np.asarray(fc.Fx[i], float), np.asarray(fc.Fy[i], float))
             )
         series.append(Series(f"data ({src})", P["Fx"][comb], P["Fy"][comb], "points"))
+        title = "Friction circle: Fy against Fx" + where
+        plots.append(OverlayPlot("friction_circle", title, "Fx (N)", "Fy (N)", tuple(series)))
+    elif data.mf is not None and {"Fx", "Fy"} <= set(data.channels):
+        alphas = np.array(MF_CIRCLE_ALPHAS_DEG)
+        fc = api.sweep(scn, alpha_deg=alphas, kappa_x=kap)
+        series = []
+        for i, a in enumerate(alphas):
+            series.append(
+                Series(f"brush, α = {a:g} deg", np.asarray(fc.Fx[i], float), np.asarray(fc.Fy[i], float))
+            )
+            m = data.mf.book(kap, np.full_like(kap, np.deg2rad(a)), np.full_like(kap, fz))
+            series.append(Series(f"Magic Formula, α = {a:g} deg", m["Fx"], m["Fy"], "dashed"))
         title = "Friction circle: Fy against Fx" + where
         plots.append(OverlayPlot("friction_circle", title, "Fx (N)", "Fy (N)", tuple(series)))
     for p in plots:
