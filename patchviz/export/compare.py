@@ -31,7 +31,7 @@ def draw_overlay_plot(ax: Any, plot: OverlayPlot) -> None:
     for s in plot.series:
         x = check_finite(f"{plot.name}: {s.label}", s.x)
         y = check_finite(f"{plot.name}: {s.label}", s.y)
-        ax.plot(x, y, label=s.label, **_STYLE.get(s.kind, _STYLE["line"]))
+        ax.plot(x, y, label=s.label, color=f"C{s.group % 10}", **_STYLE.get(s.kind, _STYLE["line"]))
     ax.set_xlabel(axis_label(plot.x_label))
     ax.set_ylabel(axis_label(plot.y_label))
     ax.set_title(plot.title, fontsize=10)

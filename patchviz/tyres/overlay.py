@@ -34,9 +34,11 @@ class Series:
     x: np.ndarray
     y: np.ndarray
     kind: str = "line"  # "line" (brush), "dashed" (Magic Formula), "points" (measurements)
+    group: int = 0  # series of one group (e.g. one slip angle) share a colour
 
     def to_dict(self) -> dict[str, Any]:
-        return {"label": self.label, "kind": self.kind, "x": self.x.tolist(), "y": self.y.tolist()}
+        return {"label": self.label, "kind": self.kind, "group": self.group, "x": self.x.tolist(),
+                "y": self.y.tolist()}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -132,14 +134,14 @@ def overlay(scenario: Scenario, data: TyreData, Fz: float | None = None, n: int 
 
     def add(name: str, title: str, xl: str, yl: str, x_pts: Any, y_pts: Any, xb: Any, yb: Any,
             xm: Any = None, ym: Any = None) -> None:  # fmt: skip
-        series = [Series(brush, np.asarray(xb, float), np.asarray(yb, float), "line")]
+        series = [Series(brush, np.asarray(xb, float), np.asarray(yb, float), "line", 0)]
         if xm is not None:
             series.append(
-                Series(f"Magic Formula ({src})", np.asarray(xm, float), np.asarray(ym, float), "dashed")
+                Series(f"Magic Formula ({src})", np.asarray(xm, float), np.asarray(ym, float), "dashed", 1)
             )
         if x_pts is not None and np.size(x_pts):
             series.append(
-                Series(f"data ({src})", np.asarray(x_pts, float), np.asarray(y_pts, float), "points")
+                Series(f"data ({src})", np.asarray(x_pts, float), np.asarray(y_pts, float), "points", 2)
             )
         if len(series) > 1 or name in ("Fy_alpha",):
             plots.append(OverlayPlot(name, title + where, xl, yl, tuple(series)))
@@ -174,9 +176,15 @@ def overlay(scenario: Scenario, data: TyreData, Fz: float | None = None, n: int 
         series = []
         for i, a in enumerate(alphas):
             series.append(
-                Series(f"brush, α = {a:g} deg", np.asarray(fc.Fx[i], float), np.asarray(fc.Fy[i], float))
+                Series(
+                    f"brush, α = {a:g} deg",
+                    np.asarray(fc.Fx[i], float),
+                    np.asarray(fc.Fy[i], float),
+                    "line",
+                    i,
+                )
             )
-        series.append(Series(f"data ({src})", P["Fx"][comb], P["Fy"][comb], "points"))
+        series.append(Series(f"data ({src})", P["Fx"][comb], P["Fy"][comb], "points", len(alphas)))
         title = "Friction circle: Fy against Fx" + where
         plots.append(OverlayPlot("friction_circle", title, "Fx (N)", "Fy (N)", tuple(series)))
     elif data.mf is not None and {"Fx", "Fy"} <= set(data.channels):
@@ -185,10 +193,16 @@ def overlay(scenario: Scenario, data: TyreData, Fz: float | None = None, n: int 
         series = []
         for i, a in enumerate(alphas):
             series.append(
-                Series(f"brush, α = {a:g} deg", np.asarray(fc.Fx[i], float), np.asarray(fc.Fy[i], float))
+                Series(
+                    f"brush, α = {a:g} deg",
+                    np.asarray(fc.Fx[i], float),
+                    np.asarray(fc.Fy[i], float),
+                    "line",
+                    i,
+                )
             )
             m = data.mf.book(kap, np.full_like(kap, np.deg2rad(a)), np.full_like(kap, fz))
-            series.append(Series(f"Magic Formula, α = {a:g} deg", m["Fx"], m["Fy"], "dashed"))
+            series.append(Series(f"Magic Formula, α = {a:g} deg", m["Fx"], m["Fy"], "dashed", i))
         title = "Friction circle: Fy against Fx" + where
         plots.append(OverlayPlot("friction_circle", title, "Fx (N)", "Fy (N)", tuple(series)))
     for p in plots:
