@@ -356,6 +356,16 @@ def _display_checkbox(key: str, name: str, initial: bool) -> Control:
     )  # fmt: skip
 
 
+def _by_load(key: str) -> Callable[[ExplorerState], bool]:
+    """True while a [load] law sets tyre.<key> from Fz (the control then shows, not edits)."""
+
+    def dis(st: ExplorerState) -> bool:
+        law = getattr(st.scenario, "load", None)
+        return law is not None and getattr(law, key, None) is not None
+
+    return dis
+
+
 def _d(st: ExplorerState) -> str:
     return st.scenario.slip.definition
 
@@ -398,7 +408,8 @@ def _build() -> tuple[Control, ...]:
                 visible=lambda st: _d(st) == "geometrical" or st.exact, interactive=True),
         Control("mu", "μ friction", "-", "slider", E, fl, "tyre.mu",
                 lambda st: tp(st).mu if math.isfinite(tp(st).mu) else st.mu_finite, _set_mu,
-                1.0, 0.1, 2.0, 0.01, disabled=lambda st: not math.isfinite(tp(st).mu), interactive=True),
+                1.0, 0.1, 2.0, 0.01, interactive=True,
+                disabled=lambda st: not math.isfinite(tp(st).mu) or _by_load("mu")(st)),
         Control("mu_inf", "μ = ∞ (vanishing sliding)", "", "checkbox", E, fl, "tyre.mu",
                 lambda st: not math.isfinite(tp(st).mu), _set_mu_inf, False, resync=True),
         Control("Fz", "Fz load", "N", "slider", E, fl, "tyre.Fz",
@@ -410,7 +421,8 @@ def _build() -> tuple[Control, ...]:
         Control("thin", "Thin tyre (line model, Sect. 3.4)", "", "checkbox", T, "Contact patch",
                 "tyre.thin", lambda st: tp(st).thin, _set_tyre("thin", bool), False, resync=True),
         Control("a", "a half-length", "m", "slider", T, "Contact patch", "tyre.a",
-                lambda st: tp(st).a, _set_tyre("a"), 0.075, 0.02, 0.2, 0.001, interactive=True),
+                lambda st: tp(st).a, _set_tyre("a"), 0.075, 0.02, 0.2, 0.001, interactive=True,
+                disabled=_by_load("a")),
         Control("b", "b half-width", "m", "slider", T, "Contact patch", "tyre.b",
                 lambda st: tp(st).b, _set_tyre("b"), 0.05, 0.01, 0.2, 0.001, interactive=True),
         Control("stiff_mode", "Stiffness given as", "", "dropdown", T, "Tread", "tyre.C_sigma | tyre.k",
@@ -419,10 +431,12 @@ def _build() -> tuple[Control, ...]:
                 options=STIFFNESS_LABELS, initial=STIFFNESS_LABELS[0], resync=True),
         Control("C_sigma", "Cσ slip stiffness", "N", "number", T, "Tread", "tyre.C_sigma",
                 lambda st: float(tp(st).C_sigma_x), lambda st, v: _set_stiffness(st, C=float(v)),
-                3.0e4, 1.0e2, 1.0e7, 100.0, visible=lambda st: st.stiffness_as_C),
+                3.0e4, 1.0e2, 1.0e7, 100.0, visible=lambda st: st.stiffness_as_C,
+                disabled=_by_load("C_sigma")),
         Control("k", "k tread stiffness", "N/m³", "number", T, "Tread", "tyre.k",
                 lambda st: float(tp(st).kx), lambda st, v: _set_stiffness(st, k=float(v)),
-                2.67e7, 1.0e4, 1.0e11, 1.0e5, visible=lambda st: not st.stiffness_as_C),
+                2.67e7, 1.0e4, 1.0e11, 1.0e5, visible=lambda st: not st.stiffness_as_C,
+                disabled=_by_load("C_sigma")),
         Control("aniso", "ky/kx anisotropy", "-", "slider", T, "Tread", "tyre.ky / tyre.kx",
                 lambda st: tp(st).ky / tp(st).kx, lambda st, v: _set_stiffness(st, ratio=float(v)),
                 1.0, 0.25, 4.0, 0.05, interactive=True),
