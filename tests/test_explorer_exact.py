@@ -61,7 +61,9 @@ def test_theory_switch_scene_controls_and_readout(app):
         html = next(
             g.props["content"] for g in c.gui_components() if "route" in str(g.props.get("content", ""))
         )
-        assert "ϕγ camber spin" in html and "3 1/m" in html and "64.2 °" in html  # γ = arcsin(0.9)
+        assert "ϕγ camber spin" in html and "3 1/m" in html
+        # χγ = ϕγ/ϕ (1.8); no camber angle: the scenario gives no Rr, εγ of a wheel (1.12b)
+        assert "χγ camber ratio" in html and "0.857" in html and "γ camber<" not in html
         # back to classic: the camber survives in the scenario (total ϕ, same split)
         c.set_gui_value(control(c, "Theory").uuid, "classic")
         assert c.wait_for(lambda: session.last_result.theory == "classic", timeout=TIMEOUT)
@@ -81,7 +83,7 @@ def test_theory_switch_scene_controls_and_readout(app):
 def test_fig_5_2_preset_domains_overlay_equations_and_saving(app, tmp_path):
     c, session = connect(app)
     try:
-        c.set_gui_value(control(c, "Preset").uuid, "fig_5_2")
+        c.set_gui_value(control(c, "Preset").uuid, session.preset_title("fig_5_2"))
         assert c.wait_for(lambda: session.last_result.theory == "exact", timeout=TIMEOUT)
         settle(c, session)
         assert c.gui_value(control(c, "Theory").uuid) == EXACT

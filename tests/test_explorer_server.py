@@ -153,8 +153,10 @@ def test_presets_load_and_bad_preset_keeps_state(app, tmp_path):
     try:
         preset = slider(c, "Preset")
         options = preset.props["options"]
-        assert "default" in options and "fig_3_5" in options and "user: broken" in options
-        c.set_gui_value(preset.uuid, "fig_3_5")
+        titles = {session.preset_title(n) for n in ("default", "fig_3_5", "user: broken")}
+        assert titles <= set(options) and "fig_3_5" not in options  # titles, not file names
+        assert session.preset_title("fig_3_5").startswith("Fig. 3.5")
+        c.set_gui_value(preset.uuid, session.preset_title("fig_3_5"))
         assert c.wait_for(lambda: session.scenario.tyre.thin, timeout=TIMEOUT)
         settle(c, session)
         assert session.scenario.slip.phi == pytest.approx(15.0)
@@ -162,7 +164,7 @@ def test_presets_load_and_bad_preset_keeps_state(app, tmp_path):
         assert c.gui_value(slider(c, "ϕ spin (1/m)").uuid) == pytest.approx(15.0)
         assert c.gui_value(slider(c, "Thin tyre (line model, Sect. 3.4)").uuid) is True
         before = session.scenario
-        c.set_gui_value(preset.uuid, "user: broken")
+        c.set_gui_value(preset.uuid, session.preset_title("user: broken"))
         assert c.wait_for(lambda: any("broken.toml" in n.body for n in c.notifications()), timeout=TIMEOUT)
         settle(c, session)
         assert session.scenario == before
@@ -183,7 +185,9 @@ def test_save_preset_stays_in_the_user_folder(app, tmp_path):
         from patchviz.scenario import load_scenario
 
         assert load_scenario(saved[0]).slip.sigma_y == pytest.approx(0.17)
-        assert c.wait_for(lambda: "user: evil_name" in slider(c, "Preset").props["options"], timeout=TIMEOUT)
+        assert c.wait_for(
+            lambda: any(o.startswith("user: ") for o in slider(c, "Preset").props["options"]), timeout=TIMEOUT
+        )
     finally:
         c.close()
 

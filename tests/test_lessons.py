@@ -171,9 +171,9 @@ def test_vocabulary_matches_the_scene_and_the_plots():
     scene = (ROOT / "patchviz" / "viz" / "scene.py").read_text(encoding="utf-8")
     kinds = re.search(r'"/patch/edges/\{([a-z,]+)\}"', scene).group(1).split(",")
     assert set(EDGE_KINDS) == set(kinds)
-    session = (ROOT / "patchviz" / "app" / "session.py").read_text(encoding="utf-8")
-    assert set(STEADY_PLOTS) == set(re.findall(r'out\["([a-z_A-Z]+)"\] = make', session))
-    from patchviz.export.plots import transient_plot_data
+    from patchviz.viz.viewplan import STEADY_KEYS, transient_plot_data
+
+    assert set(STEADY_PLOTS) == set(STEADY_KEYS)  # the view plan's plots
 
     run = patchviz.solve_transient(load_lesson("ch4_transients").step(2).scenario)
     assert set(TRANSIENT_PLOTS) == set(transient_plot_data(run, 0.5))

@@ -154,7 +154,7 @@ def test_the_export_of_a_tab_holds_exactly_the_plots_the_tab_shows(app, preset):
     try:
         entry = next(p for p in session._presets if p.path.stem == preset)
         before = session.renders
-        c.set_gui_value(control(c, "Preset").uuid, entry.label)
+        c.set_gui_value(control(c, "Preset").uuid, session.preset_title(entry.label))
         title = load_scenario(entry.path).title
         assert c.wait_for(lambda: session.scenario.title == title, TIMEOUT)
         assert c.wait_for(

@@ -43,7 +43,7 @@ from .. import api
 from ..core import exact
 from ..equations import equation_images
 from ..export.scene_writer import SceneWriter
-from ..presets import PresetEntry, list_presets, load_preset, save_user_preset
+from ..presets import PresetEntry, list_presets, load_preset, preset_titles, save_user_preset
 from ..scenario import Scenario
 from ..viz.controls import THEORY_LABELS, Control, ExplorerState
 from ..viz.plots import PlotData, uplot_kwargs
@@ -175,6 +175,7 @@ class ClientSession:
         self.plot_keys: tuple[str, ...] = ()  # the plots shown by the last frame that drew plots
         self._plots: dict[str, Any] = {}
         self._presets: list[PresetEntry] = []
+        self._preset_by_title: dict[str, PresetEntry] = {}
         self.renders = 0
         self.last_result: Any = None
         self.last_run: Any = None
@@ -315,8 +316,7 @@ class ClientSession:
         self.export = ExportPanel(self, tabs.add_tab("Export", viser.Icon.DOWNLOAD))
 
         with tabs.add_tab("Presets", viser.Icon.FOLDER):
-            self._presets = list_presets(self.app.preset_dirs)
-            labels = tuple(p.label for p in self._presets) or ("default",)
+            labels = self._load_preset_list()
             h["preset"] = gui.add_dropdown("Preset", labels, initial_value=labels[0])
             self._note = gui.add_markdown(self._note_md())
             h["preset_name"] = gui.add_text("Name for saving", "my_scenario")
@@ -372,7 +372,7 @@ class ClientSession:
         if self.in_sync or self._closed:
             return
         label = self.h["preset"].value
-        entry = next((p for p in self._presets if p.label == label), None)
+        entry = self._preset_by_title.get(label)
         with self.lock:
             try:
                 if entry is None:
@@ -386,6 +386,18 @@ class ClientSession:
             self.set_state(self.state.with_scenario(scn))
             self.submit(False)  # at once: whoever sees the new state sees its frame pending
 
+    def _load_preset_list(self) -> tuple[str, ...]:
+        """The preset menu: the presets' titles (the figure and what it shows), in the order of
+        :func:`~patchviz.presets.list_presets`; user presets are marked "user: "."""
+        self._presets = list_presets(self.app.preset_dirs)
+        titles = dict(preset_titles(self.app.preset_dirs))
+        self._preset_by_title = {titles.get(p.label, p.label): p for p in self._presets}
+        return tuple(self._preset_by_title) or ("default",)
+
+    def preset_title(self, name: str) -> str:
+        """The menu entry of the preset ``name`` (its file stem, or "user: <stem>")."""
+        return next((t for t, p in self._preset_by_title.items() if p.label == name), name)
+
     def _on_save(self, event: viser.GuiEvent) -> None:
         name = str(self.h["preset_name"].value)
         try:
@@ -394,9 +406,9 @@ class ClientSession:
         except (ValueError, OSError) as exc:
             self.notify_error("Preset not saved", exc)
             return
-        self._presets = list_presets(self.app.preset_dirs)
+        labels = self._load_preset_list()
         with self.syncing():
-            self.h["preset"].options = tuple(p.label for p in self._presets)
+            self.h["preset"].options = labels
         self.client.add_notification("Preset saved", str(path), color="green", auto_close_seconds=5.0)
 
     def _on_reset(self, event: viser.GuiEvent) -> None:

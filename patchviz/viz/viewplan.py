@@ -60,10 +60,16 @@ class Quality:
     n: int
     exact_grid: tuple[int, int]
     exact_n: int
+    lateral_n: int | None = None  # points of the curves against the lateral slip (None: n)
+    max_points: int = 800  # points per plot at most (thinned beyond)
 
 
 DRAG = Quality("drag", (30, 8), 81, (30, 12), 41)  # while a slider moves
-REST = Quality("rest", (60, 16), 81, (50, 16), 61)  # at rest, and in every export
+REST = Quality("rest", (60, 16), 81, (50, 16), 61)  # at rest
+# the exports: the plots of REST with the curves against the lateral slip (and the Gough plot)
+# sampled four times finer and never thinned, so that a printed curve is smooth (the chord
+# between two points stays within 1/1000 of the axis range)
+EXPORT = Quality("export", (60, 16), 81, (50, 16), 61, lateral_n=321, max_points=4 * 321 + 2)
 
 
 @dataclass(frozen=True)
@@ -254,9 +260,10 @@ def plot_data(
                   lambda: sweeps.friction_circle(cscn, lateral=lats, definition=pdef, n=quality.n))
         if ex else None,
     ))  # fmt: skip
+    nl = quality.lateral_n or n
     family("lateral", lambda: cache.get(
-        "lat", _key(pscn, _TRANSLATIONAL, (pdef, lons, n)),
-        lambda: sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=n),
+        "lat", _key(pscn, _TRANSLATIONAL, (pdef, lons, nl)),
+        lambda: sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=nl),
     ))  # fmt: skip
     family("longitudinal", lambda: (
         cache.get("lon", _key(pscn, _TRANSLATIONAL, (pdef, lats[:3], n)),
@@ -284,11 +291,10 @@ def plot_data(
         else:
             fam, classic = f[("spin_Fy", "spin_Mz").index(p.key)], None
         if p.overlay and classic is not None:
-            base = cache.derived(
-                p.key, (fam, classic), lambda fam=fam, classic=classic: overlay_base(fam, classic)
-            )
+            pair = (fam, classic)
+            base = cache.derived(p.key, pair, lambda pair=pair: overlay_base(*pair, quality.max_points))
         else:
-            base = cache.derived(p.key, (fam,), lambda fam=fam: plot_base(fam))
+            base = cache.derived(p.key, (fam,), lambda fam=fam: plot_base(fam, quality.max_points))
         out[p.key] = with_marker(base, p.marker)
     if notes is not None:
         for name, why in failed.items():
