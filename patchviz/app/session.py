@@ -51,6 +51,7 @@ from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_stat
 from ..viz.viewplan import DRAG, REST, STEADY_KEYS, SweepCache, plan_view, plot_data
 from .export_panel import ExportPanel
 from .gui import ControlWidgets
+from .lessons_panel import LessonPanel
 from .transient_panel import TransientPanel, TransientRequest
 from .worker import BUSY_WAITING, LatestValueWorker, gate_released
 
@@ -173,6 +174,8 @@ class ClientSession:
         self._last_readout: Any = None
         self._plot_sig: dict[str, Any] = {}
         self.plot_keys: tuple[str, ...] = ()  # the plots shown by the last frame that drew plots
+        self.plot_priority: tuple[str, ...] = ()  # plots a lesson step is about: shown first
+        self._plot_order: tuple[str, ...] = ()
         self._plots: dict[str, Any] = {}
         self._presets: list[PresetEntry] = []
         self._preset_by_title: dict[str, PresetEntry] = {}
@@ -248,6 +251,7 @@ class ClientSession:
         self._closed = True
         self.transient.close()
         self.export.close()
+        self.lessons.close()
         self.worker.stop()
         self.writer.clear()
         self._plots.clear()
@@ -286,6 +290,7 @@ class ClientSession:
             if self._view_panel
             else contextlib.nullcontext()
         ):
+            self.lessons = LessonPanel(self, gui.add_folder("Guided lesson", expand_by_default=True))
             self._legend = gui.add_html("")
             self._colorbar = gui.add_image(np.zeros((24, 256, 4), dtype=np.uint8))
             self._colorbar_ticks = gui.add_markdown("")
@@ -332,6 +337,7 @@ class ClientSession:
 
     def _build_plots(self) -> None:
         gui = self.client.gui
+        self._plot_slots: list[float] = []
         empty = (np.array([0.0, 1.0]), np.array([0.0, 0.0]))
         for key in STEADY_KEYS:
             scales = {
@@ -342,6 +348,7 @@ class ClientSession:
                 data=empty, series=({"label": "x"}, {"label": "y"}), aspect=PLOT_ASPECT, scales=scales,
                 visible=not key.startswith("spin"),
             )  # fmt: skip
+            self._plot_slots.append(float(self._plots[key].order))
 
     # ------------------------------------------------------------------ events
     def _on_control(self, c: Control, handle: Any) -> None:
@@ -555,6 +562,13 @@ class ClientSession:
             write_uplot(handle, pd, self._plot_sig, key, highlight=key in self._plots)
             shown.append(key)
         self.plot_keys = tuple(k for k in plots if k in shown)
+        # the plots that matter first: a lesson step's, then the view plan's order
+        want = tuple(dict.fromkeys([k for k in self.plot_priority if k in self._plots] + list(plots)))
+        want = tuple(k for k in want if k in self._plots) + tuple(k for k in self._plots if k not in want)
+        if want != self._plot_order:
+            for key, slot in zip(want, sorted(self._plot_slots)):
+                self._plots[key].order = slot
+            self._plot_order = want
 
     # ------------------------------------------------------------------ text
     def _title_md(self) -> str:

@@ -237,6 +237,10 @@ class TransientPanel:
         d = 1.0 / n_xi if run is None else float(np.median(np.diff(run.s))) / (2.0 * s.scenario.tyre.a)
         self._set_s_bar(float(self.h["s_bar"].value) + direction * d)
 
+    def set_s_bar(self, v: float) -> None:
+        """Move the timeline to s̄ = v (clamped to the run) and render."""
+        self._set_s_bar(v)
+
     def _set_s_bar(self, v: float) -> None:
         s = self.session
         v = min(max(v, 0.0), float(self.h["s_bar"].max))

@@ -82,6 +82,10 @@ def _is_pos_finite(v: object) -> bool:
     )
 
 
+HIGHLIGHT_EDGES = ("leading", "trailing", "sliding", "adhesion", "travelling")
+HIGHLIGHT_GAIN = 3.0  # a highlighted edge is drawn this many times thicker
+
+
 @dataclass(frozen=True)
 class DisplayOptions:
     """What the patch scene shows, and how.
@@ -100,6 +104,7 @@ class DisplayOptions:
     show_wheel : a schematic wheel outline above the patch, tilted by γ and turned by α.
     height_scale : scene metres of height per Pa; None = auto (:func:`auto_height_scale`).
     surface_opacity : opacity of the stress surface, in (0, 1].
+    highlight : edge kinds drawn three times thicker (a lesson's "look at" this edge).
     """
 
     quantity: str = "qt"
@@ -115,8 +120,16 @@ class DisplayOptions:
     show_wheel: bool = True
     height_scale: float | None = None
     surface_opacity: float = 0.9
+    highlight: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        hl = tuple(self.highlight)
+        bad = [k for k in hl if k not in HIGHLIGHT_EDGES]
+        if bad:
+            raise ValueError(
+                f"highlight = {bad[0]!r} is not an edge kind; valid: {', '.join(HIGHLIGHT_EDGES)}"
+            )
+        object.__setattr__(self, "highlight", hl)
         if self.quantity not in QUANTITIES:
             raise ValueError(
                 f"quantity = {self.quantity!r} is not valid; valid values: {', '.join(QUANTITIES)}"
@@ -926,8 +939,9 @@ def build_patch_scene(
         for kind, lst in segs.items():
             if lst:
                 arr = np.concatenate(lst)
+                thick = EDGE_THICKNESS * (HIGHLIGHT_GAIN if kind in opts.highlight else 1.0)
                 lines[f"/patch/edges/{kind}"] = LinesItem(
-                    arr, np.array(edge_cols[kind][0], dtype=np.uint8), EDGE_THICKNESS
+                    arr, np.array(edge_cols[kind][0], dtype=np.uint8), thick
                 )
                 legend.append((edge_cols[kind][2], edge_cols[kind][1]))
 

@@ -1,0 +1,152 @@
+"""The Lessons tab of one explorer client: a guided lesson beside the 3-D view.
+
+A lesson (:mod:`patchviz.lessons`, files in ``presets/lessons/``) is an ordered list of steps;
+each step is a scenario (a preset plus changed keys), a title, an explanation, a question for the
+students and what to look at. The panel picks a lesson, steps through it (previous / next,
+"step n of m") and applies each step to the tab: its scenario (through the session's one
+:meth:`~patchviz.app.session.ClientSession.set_state`, so every control shows it), the surface
+quantity, the highlighted edges (drawn thicker), the camera framing, the plots the step is
+about (moved to the top of the plot panel) and, for a transient, the timeline's s̄.
+"""
+
+from __future__ import annotations
+
+import html
+import logging
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
+
+import viser
+
+from ..lessons import list_lessons, load_lesson
+from ..viz.scene import HIGHLIGHT_EDGES
+
+if TYPE_CHECKING:
+    from .session import ClientSession
+
+log = logging.getLogger(__name__)
+
+NO_LESSON = "(no lesson)"
+# camera framings of the look-at hints, in multiples of the half-length a: (position, look at)
+# in the scene's axes (X = book x forward, Y = −book y, Z up)
+CAMERAS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
+    "patch": ((-1.3, -3.6, 2.9), (0.0, 0.0, 0.45)),
+    "top": ((0.0, -0.05, 4.6), (0.0, 0.0, 0.0)),
+    "side": ((0.0, -4.8, 0.9), (0.0, 0.0, 0.25)),
+    "front": ((4.8, -0.4, 1.0), (0.0, 0.0, 0.25)),
+    "leading_edge": ((2.6, -2.0, 1.6), (0.8, 0.0, 0.2)),
+    "trailing_edge": ((-2.6, -2.0, 1.6), (-0.8, 0.0, 0.2)),
+    "wheel": ((-2.2, -5.2, 3.8), (0.0, 0.0, 1.0)),
+}
+# regions of the hints -> the display option that shows them
+REGION_SHOWS = {
+    "domain_P1": "show_domains", "domain_P2": "show_domains", "domain_P3": "show_domains",
+    "trajectories": "show_trajectories", "camber_centre": "show_trajectories",
+    "bristles": "show_bristles", "force": "show_vectors", "moment": "show_vectors", "wheel": "show_wheel",
+}  # fmt: skip
+
+
+class LessonPanel:
+    """GUI and state of the guided lessons of one client."""
+
+    def __init__(self, session: ClientSession, container: Any):
+        self.session = session
+        gui = session.client.gui
+        self.lessons = dict(list_lessons())  # name -> title
+        self._by_title = {t: n for n, t in self.lessons.items()}
+        self.lesson: Any = None
+        self.n = 0
+        self.h: dict[str, Any] = {}
+        with container:
+            self.h["lesson"] = gui.add_dropdown(
+                "Lesson", (NO_LESSON, *self.lessons.values()), initial_value=NO_LESSON
+            )
+            self.h["prev"] = gui.add_button("◀ Previous step", disabled=True)
+            self.h["next"] = gui.add_button("Next step ▶", disabled=True)
+            self.text = gui.add_markdown(
+                "Pick a lesson: each step sets the explorer to a state of the book and says what to "
+                "look at and what to ask."
+            )
+        self.h["lesson"].on_update(self._picked)
+        self.h["prev"].on_click(lambda _e: self.go(self.n - 1))
+        self.h["next"].on_click(lambda _e: self.go(self.n + 1))
+
+    # ------------------------------------------------------------------ events
+    def _picked(self, event: viser.GuiEvent) -> None:
+        s = self.session
+        if s.in_sync or s.closed:
+            return
+        title = self.h["lesson"].value
+        if title == NO_LESSON:
+            self.lesson, self.n = None, 0
+            self._update_buttons()
+            self.text.content = "No lesson: the explorer is yours."
+            return
+        try:
+            self.lesson = load_lesson(self._by_title[title])
+        except (ValueError, OSError, KeyError) as exc:
+            s.notify_error("Lesson not loaded", exc)
+            return
+        self.go(1)
+
+    def go(self, n: int) -> None:
+        """Show step ``n`` (1-based) of the current lesson."""
+        s = self.session
+        if self.lesson is None or not 1 <= n <= len(self.lesson):
+            return
+        step = self.lesson.step(n)
+        look = step.look
+        with s.lock:
+            state = s.state.with_scenario(step.scenario)
+            disp = state.display
+            if look is not None:
+                changes: dict[str, Any] = {}
+                if look.quantity:
+                    changes["quantity"] = look.quantity
+                edges = tuple(h[: -len("_edge")] for h in look.highlight if h.endswith("_edge"))
+                changes["highlight"] = tuple(e for e in edges if e in HIGHLIGHT_EDGES)
+                if edges:
+                    changes["show_edges"] = True
+                for region in look.highlight:
+                    if region in REGION_SHOWS:
+                        changes[REGION_SHOWS[region]] = True
+                disp = replace(disp, **changes)
+            s.set_state(replace(state, display=disp))
+            s.transient.sync_from(step.scenario)
+            if look is not None and look.s_bar is not None and s.transient.on:
+                s.transient.set_s_bar(float(look.s_bar))
+            s.plot_priority = tuple(look.plots) if look is not None else ()
+            self._frame(look.camera if look is not None else None)
+            self.n = n
+            s.submit(False)
+        self._update_buttons()
+        self.text.content = self._step_md(step)
+
+    def _frame(self, camera: str | None) -> None:
+        if camera is None:
+            return
+        pos, at = CAMERAS.get(camera, CAMERAS["patch"])
+        a = self.session.scenario.tyre.a
+        cam = self.session.client.camera
+        cam.position = tuple(a * c for c in pos)
+        cam.look_at = tuple(a * c for c in at)
+
+    def _update_buttons(self) -> None:
+        m = len(self.lesson) if self.lesson is not None else 0
+        self.h["prev"].disabled = not (self.lesson is not None and self.n > 1)
+        self.h["next"].disabled = not (self.lesson is not None and self.n < m)
+
+    def _step_md(self, step: Any) -> str:
+        m = len(self.lesson)
+        e = html.escape
+        parts = [f"**Step {self.n} of {m}: {e(step.title)}**", e(step.explanation)]
+        if step.question:
+            parts.append(f"**Question:** {e(step.question)}")
+        look = step.look
+        if look is not None and (look.highlight or look.plots):
+            what = [h.replace("_", " ") for h in look.highlight] + [p.replace("_", " ") for p in look.plots]
+            parts.append("*Look at:* " + ", ".join(what))
+        return "\n\n".join(parts)
+
+    def close(self) -> None:
+        self.lesson = None
