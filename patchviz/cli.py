@@ -122,6 +122,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="with several processes: how they share the address (auto: shared on Linux, where the "
         "kernel hands each connection to a process; proxy: a front passes connections through)",
     )
+    s.add_argument(
+        "--data",
+        metavar="FILE",
+        help="a real tyre for every tab's Data tab: a measurement CSV or a Magic Formula .tir (at most 1 MB)",
+    )
+    s.add_argument(
+        "--convention", choices=("book", "iso", "sae"), default=None, help="sign convention of --data"
+    )
     s.add_argument("--shared-port", action="store_true", help=argparse.SUPPRESS)  # a pool's process
     s.set_defaults(func=_cmd_serve)
 
@@ -425,18 +433,30 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
+    data = None
     try:
         scn = _load(args.preset)
-    except ValueError as e:
+        if getattr(args, "data", None):
+            from .tyres.sources import load_tyre_data, overlay_channels
+
+            data = load_tyre_data(args.data, convention=args.convention, channels=overlay_channels(args.data))
+    except (ValueError, OSError) as e:
         return _fail(e)
+    child: tuple[str, ...] = ()
+    if data is not None:
+        child = ("--data", args.data) + (("--convention", args.convention) if args.convention else ())
     try:
         from .app.pool import auto_processes, serve_pool
 
         n = auto_processes(args.host) if args.processes == "auto" else int(args.processes)
         if n > 1:
             front = getattr(args, "front", "auto")
-            return serve_pool(args.preset, host=args.host, port=args.port, processes=n, front=front)
-        extra = {"shared_port": True} if getattr(args, "shared_port", False) else {}
+            return serve_pool(
+                args.preset, host=args.host, port=args.port, processes=n, front=front, child_args=child
+            )
+        extra: dict[str, Any] = {"shared_port": True} if getattr(args, "shared_port", False) else {}
+        if data is not None:
+            extra["data"] = data
         return int(_explorer().serve(scn, host=args.host, port=args.port, **extra) or 0)
     except OSError as e:  # e.g. the address is not available
         return _fail(f"cannot serve on {args.host}:{args.port}: {e}")

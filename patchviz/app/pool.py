@@ -131,6 +131,7 @@ class ServerPool:
         processes: int = 2,
         timeout: float = 120.0,
         front: str = "auto",
+        child_args: tuple[str, ...] = (),
     ) -> None:
         from .server import SHARED_PORT_SUPPORTED
 
@@ -167,7 +168,7 @@ class ServerPool:
                 else:
                     where = ["--host", CHILD_HOST, "--port", str(_free_port())]
                 cmd = [sys.executable, "-m", "patchviz", "serve", *where, "--processes", "1"]
-                cmd += ["--preset", preset]
+                cmd += ["--preset", preset, *child_args]
                 self.children.append(
                     subprocess.Popen(
                         cmd,
@@ -350,7 +351,9 @@ class ServerPool:
             self._reserved = None
 
 
-def serve_pool(preset: str, host: str, port: int, processes: int, front: str = "auto") -> int:
+def serve_pool(
+    preset: str, host: str, port: int, processes: int, front: str = "auto", child_args: tuple[str, ...] = ()
+) -> int:
     """Run a :class:`ServerPool` until Ctrl-C; prints the address and the processes."""
     from .server import address_line, exposure_warning
 
@@ -358,7 +361,7 @@ def serve_pool(preset: str, host: str, port: int, processes: int, front: str = "
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, on_term)
-    pool = ServerPool(preset, host=host, port=port, processes=processes, front=front)
+    pool = ServerPool(preset, host=host, port=port, processes=processes, front=front, child_args=child_args)
     warning = exposure_warning(host)
     print(address_line(host, pool.port, f"{processes} processes; Ctrl-C to stop"), flush=True)
     for i, (pid, p) in enumerate(zip(pool.pids(), pool.ports)):

@@ -49,6 +49,7 @@ from ..viz.controls import THEORY_LABELS, Control, ExplorerState
 from ..viz.plots import PlotData, uplot_kwargs
 from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, camber_readout
 from ..viz.viewplan import DRAG, REST, STEADY_KEYS, SweepCache, plan_view, plot_data
+from .data_panel import DataPanel
 from .export_panel import ExportPanel
 from .gui import ControlWidgets
 from .lessons_panel import LessonPanel
@@ -252,6 +253,7 @@ class ClientSession:
         self.transient.close()
         self.export.close()
         self.lessons.close()
+        self.data.close()
         self.worker.stop()
         self.writer.clear()
         self._plots.clear()
@@ -296,6 +298,11 @@ class ClientSession:
             self._colorbar_ticks = gui.add_markdown("")
             self._factors = gui.add_markdown("")
             self._build_plots()
+        if self._view_panel is not None:
+            self.data = DataPanel(self, self._view_panel.add_tab("Data", viser.Icon.CHART_DOTS),
+                                  getattr(self.app, "data", None))  # fmt: skip
+        else:
+            self.data = DataPanel(self, gui.add_folder("Data"), getattr(self.app, "data", None))
         if self._view_panel is not None:
             self._view_panel.dock_left()
             self._view_panel.set_width(PLOT_PANEL_WIDTH)
@@ -446,6 +453,8 @@ class ClientSession:
         if (not coarse) or (now - self._last_plot_time >= PLOT_INTERVAL * (1 + load)):
             plots = self._plot_data(req.scenario, result, coarse)
         self._write_frame(scn, req.display, scene, result, plots, now)
+        if not coarse:  # a real tyre beside the brush tyre (the Data tab), at rest only
+            self.data.render(req.scenario)
         self.last_result = result
         self.last_rendered_serial = req.serial
         self.renders += 1

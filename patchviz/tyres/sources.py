@@ -126,3 +126,9 @@ def load_tyre_data(
     mf = MagicFormula(read_tir(p))
     sets = sample_magic_formula(mf, loads, channels=channels or ("Fy",), convention=convention or "iso")
     return TyreData(str(p), sets, mf)
+
+
+def overlay_channels(name: str) -> tuple[str, ...] | None:
+    """The channels to sample for an overlay: all three of a Magic Formula file (Fx0, Fy0, Mz0,
+    so that every overlay plot has its curve); those a CSV gives (None)."""
+    return ("Fx", "Fy", "Mz") if str(name).lower().endswith(".tir") else None

@@ -26,11 +26,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
-from ..sweeps import CurveFamily
+from ..sweeps import Curve, CurveFamily
 from . import colors
 
 PAD_FRACTION = 0.05
@@ -294,6 +295,15 @@ def uplot_kwargs(pd: PlotData) -> dict:
             )
         elif i < len(pd.styles) and pd.styles[i] == "dashed":
             series.append({"label": lab, "stroke": col, "width": 1.5, "dash": [6, 4]})
+        elif i < len(pd.styles) and pd.styles[i] == "points":
+            series.append(
+                {
+                    "label": lab,
+                    "stroke": col,
+                    "width": 0,
+                    "points": {"show": True, "size": 5, "fill": col, "stroke": col},
+                }
+            )
         else:
             series.append({"label": lab, "stroke": col, "width": 2})
     return {
@@ -318,6 +328,28 @@ MODEL_LABELS = {
     "scp_linear": "single contact point, linear (6.14)",
     "two_regime": "two-regime model (6.28)",
 }
+
+
+def overlay_plot_data(op: Any) -> PlotData:
+    """Aligned plot data of one overlay plot of a real tyre (:class:`patchviz.tyres.overlay.
+    OverlayPlot`): the brush curve solid, the Magic Formula dashed, measured points as points
+    (sorted by x; one colour per group). No operating-point marker."""
+
+    if not op.series:
+        raise ValueError(f"overlay plot {op.name!r} has no series")
+    curves, labels, cols, styles = [], [], [], []
+    for s in op.series:
+        x, y = np.asarray(s.x, dtype=float), np.asarray(s.y, dtype=float)
+        if s.kind == "points":
+            order = np.argsort(x, kind="stable")
+            x, y = x[order], y[order]
+        curves.append(Curve(op.x_label, op.y_label, x, y, {}))
+        labels.append(s.label)
+        cols.append(colors.PLOT_COLORS[int(s.group) % len(colors.PLOT_COLORS)])
+        styles.append({"line": "solid", "dashed": "dashed", "points": "points"}.get(s.kind, "solid"))
+    fam = CurveFamily(op.name, op.title, "", tuple(curves))
+    pd = _aligned(fam, tuple(curves), labels, cols, styles, 4000)
+    return replace(pd, x_label=op.x_label, y_label=op.y_label, title=op.title)
 
 
 def reference_values(current: float, refs: tuple[float, ...], n: int = 3) -> tuple[float, ...]:
