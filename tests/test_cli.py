@@ -236,7 +236,9 @@ def test_every_serve_option_is_reachable_without_the_command():
     parser = cli.build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
     serve_flags = {f for a in sub.choices["serve"]._actions for f in a.option_strings} - {"-h", "--help"}
-    assert serve_flags == {"--host", "--port", "--preset", "--processes", "--front", "--shared-port"}
+    assert serve_flags == {
+        "--host", "--port", "--preset", "--processes", "--front", "--shared-port", "--data", "--convention"
+    }  # fmt: skip
     for flag in serve_flags:
         assert cli.with_default_command([flag])[:2] == ["serve", flag]
     # the top-level options and the commands are left alone
@@ -331,3 +333,12 @@ def test_console_script_subprocess(tmp_path):
     )
     assert bad.returncode == 2 and bad.stdout == ""
     assert len(bad.stderr.strip().splitlines()) == 1 and "tyre.mu" in bad.stderr
+
+
+def test_serve_data_bad_file_exits_2_with_one_line(capsys, tmp_path):
+    bad = tmp_path / "rig.csv"
+    bad.write_text("alpha, Fy\n1, 2\n", encoding="utf-8")  # no units in brackets
+    rc, out, err = run(capsys, "serve", "--data", str(bad), "--port", "8127")
+    assert rc == 2 and err.count("\n") == 1 and "rig.csv" in err
+    rc, out, err = run(capsys, "serve", "--data", str(tmp_path / "missing.tir"))
+    assert rc == 2 and "missing.tir" in err
