@@ -273,7 +273,13 @@ def test_bare_patchviz_passes_processes_to_the_pool(capsys, monkeypatch):
     monkeypatch.setattr(pool, "serve_pool", lambda preset, **kw: calls.append((preset, kw)) or 0)
     rc, out, err = run(capsys, "--processes", "3", "--front", "proxy", "--port", "8126")
     assert rc == 0, err
-    assert calls == [("default", {"host": "127.0.0.1", "port": 8126, "processes": 3, "front": "proxy"})]
+    want = {"host": "127.0.0.1", "port": 8126, "processes": 3, "front": "proxy", "child_args": ()}
+    assert calls == [("default", want)]
+    tir = Path(__file__).resolve().parent / "data" / "passenger_205_60R15.tir"
+    calls.clear()
+    rc, out, err = run(capsys, "--processes", "2", "--data", str(tir), "--convention", "iso")
+    assert rc == 0, err  # every process of the pool gets the real tyre
+    assert calls[0][1]["child_args"] == ("--data", str(tir), "--convention", "iso")
 
 
 @pytest.mark.parametrize(
