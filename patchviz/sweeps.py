@@ -55,7 +55,13 @@ class Curve:
 
     @property
     def label(self) -> str:
-        return ", ".join(f"{_LABELS.get(k, (k, ''))[0]} = {v:g}" for k, v in self.at.items())
+        """The legend label: the fixed parameters rounded to 3 digits, with units
+        ("α = 5.71 deg", "σx = 0.1")."""
+        parts = []
+        for k, v in self.at.items():
+            n, u = _LABELS.get(k, (k, ""))
+            parts.append(f"{n} = {v:.3g}" + (f" {u}" if u and u != "-" else ""))
+        return ", ".join(parts)
 
     def to_dict(self) -> dict[str, Any]:
         return {

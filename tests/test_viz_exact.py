@@ -220,7 +220,8 @@ def test_overlay_plot_data_exact_against_classic():
     assert len(pd.ys) == 7 and pd.marker_series_index == 6
     assert pd.labels[0] == "σy = 0.05 (exact)" and pd.labels[3] == "σy = 0.05 (classic)"
     assert pd.styles == ("solid",) * 3 + ("dashed",) * 3 + ("solid",)
-    assert pd.colors[0] == pd.colors[3] and pd.colors[1] == pd.colors[4]
+    # the same hue, lighter: exact and classic curves and their legend swatches differ
+    assert pd.colors[3] == colors.lighter(pd.colors[0]) and pd.colors[0] != pd.colors[3]
     kw = uplot_kwargs(pd)
     dashed = [s for s in kw["series"] if "dash" in s]
     assert len(dashed) == 3 and all("(classic)" in s["label"] for s in dashed)

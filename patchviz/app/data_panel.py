@@ -27,7 +27,7 @@ import viser
 
 from ..tyres.fit import fit_brush
 from ..tyres.sources import TyreData, overlay_channels, tyre_data_from_text
-from ..viz.plots import PlotData, overlay_plot_data
+from ..viz.plots import LEGEND, PlotData, overlay_plot_data
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -74,7 +74,7 @@ class DataPanel:
                       "y": {"auto": False, "range": (-1.0, 1.0)}}  # fmt: skip
             self.plots = {
                 k: gui.add_uplot(data=empty, series=({"label": "x"}, {"label": "y"}), aspect=1.6,
-                                 scales=scales, visible=False)
+                                 scales=scales, legend=LEGEND, visible=False)
                 for k in OVERLAY_PLOTS
             }  # fmt: skip
         self.h["upload"].on_upload(self._uploaded)

@@ -178,7 +178,7 @@ class ExportPanel:
             path = write_to_export_dir(name, data)
             self.last_zip, self.last_path = data, path
             if not self._closed:
-                s.client.send_file_download(path.name, data)
+                s.client.send_file_download(path.name, data, save_immediately=True)
                 s.client.add_notification("Export written", str(path), color="green", auto_close_seconds=8.0)
                 self._report(1.0, f"written: `{path.name}` ({len(data) / 1e6:.2f} MB)")
         except Exception as exc:  # report every failure to the user, keep the session alive

@@ -46,7 +46,7 @@ from ..export.scene_writer import SceneWriter
 from ..presets import PresetEntry, list_presets, load_preset, preset_titles, save_user_preset
 from ..scenario import Scenario
 from ..viz.controls import THEORY_LABELS, Control, ExplorerState
-from ..viz.plots import PlotData, uplot_kwargs
+from ..viz.plots import LEGEND, PlotData, uplot_kwargs
 from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, camber_readout
 from ..viz.viewplan import DRAG, REST, STEADY_KEYS, SweepCache, plan_view, plot_data
 from .data_panel import DataPanel
@@ -353,7 +353,7 @@ class ClientSession:
             }
             self._plots[key] = gui.add_uplot(
                 data=empty, series=({"label": "x"}, {"label": "y"}), aspect=PLOT_ASPECT, scales=scales,
-                visible=not key.startswith("spin"),
+                legend=LEGEND, visible=not key.startswith("spin"),
             )  # fmt: skip
             self._plot_slots.append(float(self._plots[key].order))
 

@@ -19,7 +19,7 @@ import viser
 
 from .. import api
 from ..scenario import Scenario, scenario_from_dict
-from ..viz.plots import MODEL_LABELS
+from ..viz.plots import LEGEND, MODEL_LABELS
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -74,6 +74,7 @@ class TransientPanel:
                 for name, label in MODEL_LABELS.items():
                     h[f"m_{name}"] = gui.add_checkbox(label, name in ("full_contact_patch", "two_regime"))
             with gui.add_folder("Timeline"):
+                self.hint = gui.add_markdown("")
                 h["s_bar"] = gui.add_slider("s̄ = s/2a (-)", 0.0, 3.0, 0.005, 0.0)
                 h["play"] = gui.add_button("Play / pause (space)", icon=viser.Icon.PLAYER_PLAY)
                 h["back"] = gui.add_button("Step back (←)", icon=viser.Icon.PLAYER_TRACK_PREV)
@@ -86,7 +87,8 @@ class TransientPanel:
                 "y": {"auto": False, "range": (-1.0, 1.0)},
             }
             self.plots = {
-                k: gui.add_uplot(data=empty, series=({"label": "s"}, {"label": k}), aspect=1.6, scales=scales)
+                k: gui.add_uplot(data=empty, series=({"label": "s"}, {"label": k}), aspect=1.6, scales=scales,
+                                 legend=LEGEND)
                 for k in ("Fx", "Fy", "Mz")
             }  # fmt: skip
             self._plot_sig: dict[str, Any] = {}
@@ -201,8 +203,15 @@ class TransientPanel:
         for k in ("sx0", "sy0", "phi0"):
             self.h[k].visible = steady
         self.h["scale"].visible = self.h["program"].value != PROGRAM_LABELS[0]
+        on = self.on
+        for k in ("s_bar", "play", "back", "fwd", "speed"):  # the timeline works in transient mode only
+            if self.h[k].disabled == on:
+                self.h[k].disabled = not on
+        hint = "" if on else "*Tick the transient checkbox above to run the input and use the timeline.*"
+        if self.hint.content != hint:
+            self.hint.content = hint
         for p in self.plots.values():
-            p.visible = self.on
+            p.visible = on
 
     # ------------------------------------------------------------------ events
     def _changed(self, event: viser.GuiEvent) -> None:

@@ -20,6 +20,14 @@ import numpy as np
 RGB = tuple[int, int, int]
 
 
+def lighter(hex_color: str, f: float = 0.45) -> str:
+    """``hex_color`` mixed with white by ``f`` in [0, 1] (the classic theory's curves beside the
+    exact theory's in the same hue, told apart in the legend's swatches too)."""
+    h = hex_color.lstrip("#")
+    rgb = [int(h[i : i + 2], 16) for i in (0, 2, 4)]
+    return rgb_to_hex(tuple(round(c + (255 - c) * f) for c in rgb))
+
+
 def rgb_to_hex(rgb: Sequence[int]) -> str:
     """(r, g, b) in 0-255 → "#rrggbb"."""
     r, g, b = (int(v) for v in rgb[:3])

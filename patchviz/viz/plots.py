@@ -35,6 +35,9 @@ from ..sweeps import Curve, CurveFamily
 from . import colors
 
 PAD_FRACTION = 0.05
+# the legend of a live plot: the series and their swatches, no values under the cursor (a
+# legend of "--" per series says nothing)
+LEGEND = {"show": True, "live": False}
 
 
 @dataclass(frozen=True)
@@ -160,7 +163,7 @@ def make_overlay_plot_data(
         raise ValueError(f"families {primary.name!r}, {secondary.name!r}: both need curves")
     curves = pc + sc
     cols = [colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)] for k in range(len(pc))]
-    cols += [colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)] for k in range(len(sc))]
+    cols += [colors.lighter(colors.PLOT_COLORS[k % len(colors.PLOT_COLORS)]) for k in range(len(sc))]
     labels = [f"{c.label or c.y_label} ({tags[0]})" for c in pc]
     labels += [f"{c.label or c.y_label} ({tags[1]})" for c in sc]
     styles = ["solid"] * len(pc) + ["dashed"] * len(sc)
@@ -315,7 +318,7 @@ def uplot_kwargs(pd: PlotData) -> dict:
         },
         "axes": [{"label": pd.x_label}, {"label": pd.y_label}],
         "title": pd.title,
-        "legend": {"show": True},
+        "legend": dict(LEGEND),
         "aspect": 1.3,
     }
 
