@@ -328,6 +328,9 @@ class ExplorerServer:
         self.guards: dict[int, InputGuard] = {}
         self.refused_full = 0
         self._disconnects = 0
+        self._stop = threading.Event()
+        self._watch = threading.Thread(target=self._watch_busy, daemon=True, name="patchviz-busy")
+        self._watch.start()
         self.server.on_client_connect(self._on_connect)
         self.server.on_client_disconnect(self._on_disconnect)
 
@@ -380,7 +383,21 @@ class ExplorerServer:
         if release:
             release_memory()
 
+    def _watch_busy(self) -> None:
+        """Every 0.1 s: each tab whose newest request waits for its frame longer than 0.3 s
+        shows "computing…" (cheap: a comparison per tab)."""
+        while not self._stop.wait(0.1):
+            with self._lock:
+                sessions = list(self.sessions.values())
+            now = time.monotonic()
+            for s in sessions:
+                try:
+                    s.check_busy(now)
+                except Exception:  # a tab that is closing
+                    log.debug("busy check failed", exc_info=True)
+
     def stop(self) -> None:
+        self._stop.set()
         with self._lock:
             sessions = list(self.sessions.values())
             self.sessions.clear()

@@ -67,6 +67,8 @@ PLOT_PANEL_WIDTH = 380  # px: the plots and the legend, docked left of the 3-D v
 PLOT_ASPECT = 1.6  # width/height of a plot: two fit one above the other in 720 px
 BUSY_GRID = (24, 8)  # the interactive grid while many clients wait for the render gate
 PLOT_INTERVAL = 0.1  # s: plots refresh at most ~10 times a second while a slider moves
+BUSY_AFTER = 0.3  # s: a request not drawn by then shows "computing…" until its frame arrives
+BUSY_TEXT = "⏳ *computing the new state…*"
 EQUATION_DIR = Path(__file__).resolve().parents[1] / "static" / "equations"
 _KEY_SCOPE_JS = (
     "if(!window.__pvKeys){window.__pvKeys=1;document.body.addEventListener('keydown',function(e){"
@@ -162,6 +164,8 @@ class ClientSession:
         self.state = ExplorerState.of(scenario)
         self.initial = self.state
         self._serial = 0
+        self._pending_since: float | None = None  # when the oldest request not yet drawn came
+        self._busy_shown = False
         self._closed = False
         # the render worker's own (see the module docstring)
         self.writer = SceneWriter(client.scene)
@@ -238,6 +242,8 @@ class ClientSession:
         """Hand the current state to the render worker (the newest request wins)."""
         with self.lock:
             self._serial += 1
+            if self._pending_since is None:
+                self._pending_since = time.monotonic()
             try:
                 tr = self.transient.request(self.state.scenario)
             except ValueError as exc:
@@ -312,6 +318,7 @@ class ClientSession:
         # (React, inside <body>) has handled them and before the camera (on the document) does
         gui.add_html(KEY_SCOPE_HTML)
         self._title = gui.add_markdown(self._title_md())
+        self._busy = gui.add_markdown("")  # "computing…" while a frame takes longer than BUSY_AFTER
         self._readout = gui.add_html(self._readout_html(None))
         tabs = gui.add_tab_group()
         h = self.widgets.h
@@ -456,7 +463,7 @@ class ClientSession:
         if not coarse:  # a real tyre beside the brush tyre (the Data tab), at rest only
             self.data.render(req.scenario)
         self.last_result = result
-        self.last_rendered_serial = req.serial
+        self._drawn(req.serial)
         self.renders += 1
 
     def _plot_data(self, scn: Scenario, result: Any, coarse: bool, run: Any = None,
@@ -493,6 +500,24 @@ class ClientSession:
                 self._last_equations = eq_key
         self.client.flush()
 
+    def check_busy(self, now: float) -> None:
+        """Show "computing…" when the newest request has waited longer than BUSY_AFTER (the
+        server's watchdog calls this; the next frame written clears it)."""
+        since = self._pending_since
+        if since is not None and not self._busy_shown and now - since > BUSY_AFTER and not self._closed:
+            self._busy_shown = True
+            self._busy.content = BUSY_TEXT
+
+    def _drawn(self, serial: int) -> None:
+        """A frame of request ``serial`` is on screen."""
+        self.last_rendered_serial = serial
+        with self.lock:
+            if serial >= self._serial:
+                self._pending_since = None
+        if self._pending_since is None and self._busy_shown:
+            self._busy.content = ""
+            self._busy_shown = False
+
     def _render_transient(self, req: Request, coarse: bool) -> None:
         """Transient mode: the run (recomputed only when an input changed) and its state at s̄."""
         tscn = req.transient.scenario
@@ -522,7 +547,7 @@ class ClientSession:
             panel.readout.content = panel.readout_md(run, s_bar)
         self.last_result = snap
         self.last_run = run
-        self.last_rendered_serial = req.serial
+        self._drawn(req.serial)
         self.renders += 1
 
     def _write_legend(self, scene: SceneData) -> None:
