@@ -130,6 +130,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--convention", choices=("book", "iso", "sae"), default=None, help="sign convention of --data"
     )
+    s.add_argument(
+        "--presenter",
+        action="store_true",
+        help="every tab starts in the presenter mode (a projector: larger text and lines, fewer controls)",
+    )
     s.add_argument("--shared-port", action="store_true", help=argparse.SUPPRESS)  # a pool's process
     s.set_defaults(func=_cmd_serve)
 
@@ -442,9 +447,9 @@ def _cmd_serve(args: argparse.Namespace) -> int:
             data = load_tyre_data(args.data, convention=args.convention, channels=overlay_channels(args.data))
     except (ValueError, OSError) as e:
         return _fail(e)
-    child: tuple[str, ...] = ()
+    child: tuple[str, ...] = ("--presenter",) if getattr(args, "presenter", False) else ()
     if data is not None:
-        child = ("--data", args.data) + (("--convention", args.convention) if args.convention else ())
+        child += ("--data", args.data) + (("--convention", args.convention) if args.convention else ())
     try:
         from .app.pool import auto_processes, serve_pool
 
@@ -457,6 +462,8 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         extra: dict[str, Any] = {"shared_port": True} if getattr(args, "shared_port", False) else {}
         if data is not None:
             extra["data"] = data
+        if getattr(args, "presenter", False):
+            extra["presenter"] = True
         return int(_explorer().serve(scn, host=args.host, port=args.port, **extra) or 0)
     except OSError as e:  # e.g. the address is not available
         return _fail(f"cannot serve on {args.host}:{args.port}: {e}")

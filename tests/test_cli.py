@@ -237,7 +237,8 @@ def test_every_serve_option_is_reachable_without_the_command():
     sub = next(a for a in parser._actions if a.dest == "command")
     serve_flags = {f for a in sub.choices["serve"]._actions for f in a.option_strings} - {"-h", "--help"}
     assert serve_flags == {
-        "--host", "--port", "--preset", "--processes", "--front", "--shared-port", "--data", "--convention"
+        "--host", "--port", "--preset", "--processes", "--front", "--shared-port", "--data", "--convention",
+        "--presenter",
     }  # fmt: skip
     for flag in serve_flags:
         assert cli.with_default_command([flag])[:2] == ["serve", flag]

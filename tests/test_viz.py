@@ -621,7 +621,7 @@ def test_uplot_kwargs_structure():
     assert sx["time"] is False and sx["auto"] is False and sy["auto"] is False
     assert sx["range"] == list(pd.x_range) and sy["range"] == list(pd.y_range)
     assert [a["label"] for a in kw["axes"]] == ["σy (-)", "Fy (N)"]
-    assert kw["legend"] == {"show": True} and kw["aspect"] == 1.3 and kw["title"] == "Test (Fig. 0)"
+    assert kw["legend"] == {"show": True, "live": False} and kw["aspect"] == 1.3 and kw["title"] == "Test (Fig. 0)"
     assert _plain({k: v for k, v in kw.items() if k != "data"})
 
 

@@ -23,7 +23,7 @@ from typing import Any
 
 import viser
 
-from ..viz.controls import CONTROLS, Control, ExplorerState
+from ..viz.controls import CONTROLS, Control, ExplorerState, shown
 
 
 def add_widget(gui: Any, c: Control, value: Any = None) -> Any:
@@ -152,10 +152,9 @@ class ControlWidgets:
             handle = self.h.get(key)
             if handle is None:
                 continue
-            if c.visible is not None:
-                vis = bool(c.visible(state))
-                if handle.visible != vis:
-                    handle.visible = vis
+            vis = shown(c, state)
+            if handle.visible != vis:
+                handle.visible = vis
             if c.disabled is not None:
                 dis = bool(c.disabled(state))
                 if handle.disabled != dis:

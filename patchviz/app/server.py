@@ -300,6 +300,7 @@ class ExplorerServer:
         shared_port: bool = False,
         gate: RenderGate | None = None,
         data: Any = None,
+        presenter: bool = False,
     ):
         if isinstance(max_clients, bool) or not isinstance(max_clients, int) or max_clients < 1:
             raise ValueError(f"max_clients = {max_clients!r} is out of range; valid range: integer >= 1")
@@ -316,6 +317,7 @@ class ExplorerServer:
         self.preset_dirs = tuple(Path(p) for p in preset_dirs)
         self.gate = gate if gate is not None else RenderGate()
         self.data = data  # a real tyre for every tab's Data tab (patchviz serve --data)
+        self.presenter = bool(presenter)  # every tab starts in the presenter mode (--presenter)
         with _listen_shared() if shared_port else contextlib.nullcontext():
             self.server = viser.ViserServer(host=host, port=port, label="patchviz", verbose=False)
         if shared_port and self.port != port:  # viser moved on to the next free port
@@ -414,11 +416,18 @@ def serve(
     max_clients: int = MAX_CLIENTS,
     shared_port: bool = False,
     data: Any = None,
+    presenter: bool = False,
 ) -> int:
     """Run the explorer until Ctrl-C; prints the URL. Returns the exit status. ``data``: a real
     tyre (:class:`~patchviz.tyres.sources.TyreData`) every tab's Data tab starts with."""
     app = ExplorerServer(
-        scenario, host=host, port=port, max_clients=max_clients, shared_port=shared_port, data=data
+        scenario,
+        host=host,
+        port=port,
+        max_clients=max_clients,
+        shared_port=shared_port,
+        data=data,
+        presenter=presenter,
     )
     warning = exposure_warning(host)
     print(address_line(host, app.port), flush=True)

@@ -45,7 +45,7 @@ from ..equations import equation_images
 from ..export.scene_writer import SceneWriter
 from ..presets import PresetEntry, list_presets, load_preset, preset_titles, save_user_preset
 from ..scenario import Scenario
-from ..viz.controls import THEORY_LABELS, Control, ExplorerState
+from ..viz.controls import BY_KEY, THEORY_LABELS, Control, ExplorerState
 from ..viz.plots import LEGEND, PlotData, uplot_kwargs
 from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, camber_readout
 from ..viz.viewplan import DRAG, REST, STEADY_KEYS, SweepCache, plan_view, plot_data
@@ -75,6 +75,8 @@ _KEY_SCOPE_JS = (
     "var t=e.target;if(e.key&&e.key.indexOf('Arrow')===0&&t&&t.closest&&"
     "t.closest('[role=slider],[role=combobox],[role=tab],input,textarea,select'))e.stopPropagation();});}"
 )
+# the presenter mode: every text of the panels larger (Mantine sizes in rem follow the root font)
+PRESENTER_CSS = "<style>html{font-size:19px}</style>"
 KEY_SCOPE_HTML = (
     '<img alt="" style="display:none" src="data:image/gif;base64,R0lGODlhAQABAAAAACw=" '
     f'onerror="{_KEY_SCOPE_JS}" onload="{_KEY_SCOPE_JS}">'
@@ -162,6 +164,8 @@ class ClientSession:
         self.client = client
         self.lock = threading.RLock()
         self.state = ExplorerState.of(scenario)
+        if getattr(app, "presenter", False):  # patchviz serve --presenter
+            self.state = BY_KEY["presenter"].set(self.state, True)
         self.initial = self.state
         self._serial = 0
         self._pending_since: float | None = None  # when the oldest request not yet drawn came
@@ -231,6 +235,9 @@ class ClientSession:
         with self.lock:
             self.widgets.read_back(state)
             self.state = state
+            css = PRESENTER_CSS if state.presenter else ""
+            if self._style.content != css:
+                self._style.content = css
             self._title.content = self._title_md()
             self._note.content = self._note_md()
 
@@ -317,6 +324,7 @@ class ClientSession:
         # thumb is a <div role="slider">; this stops those keys at <body>, after the slider
         # (React, inside <body>) has handled them and before the camera (on the document) does
         gui.add_html(KEY_SCOPE_HTML)
+        self._style = gui.add_html(PRESENTER_CSS if self.state.presenter else "")
         self._title = gui.add_markdown(self._title_md())
         self._busy = gui.add_markdown("")  # "computing…" while a frame takes longer than BUSY_AFTER
         self._readout = gui.add_html(self._readout_html(None))

@@ -52,6 +52,7 @@ class ExplorerState:
     mu_finite: float = 1.0  # the μ slider's value while μ = ∞
     stiffness_as_C: bool = True  # an anisotropic tread entered as Cσ (True) or k (False)
     carcass: tuple[float, float] = DEFAULT_CARCASS  # C′x, C′y (N/m) while the carcass is rigid
+    presenter: bool = False  # presenter mode: larger text and lines, only PRESENTER_KEYS shown
 
     @classmethod
     def of(cls, scn: Scenario, display: DisplayOptions | None = None, like: ExplorerState | None = None):
@@ -69,6 +70,7 @@ class ExplorerState:
             mu_finite=float(t.mu) if math.isfinite(t.mu) else base.mu_finite,
             stiffness_as_C=as_c,
             carcass=(float(t.Cx), float(t.Cy)) if not t.rigid_carcass else base.carcass,
+            presenter=base.presenter,
         )
 
     # ---------------------------------------------------------------- derived
@@ -492,6 +494,11 @@ def _build() -> tuple[Control, ...]:
     ):
         ctl.append(_display_checkbox(key, name, True))
     ctl.append(Control(
+        "presenter", "Presenter mode (projector: larger text and lines, fewer controls)", "", "checkbox",
+        D, None, "display.line_scale", lambda st: st.presenter, lambda st, v: _set_presenter(st, v), False,
+        resync=True,
+    ))  # fmt: skip
+    ctl.append(Control(
         "opacity", "Surface opacity", "", "slider", D, None, "display.surface_opacity",
         lambda st: st.display.surface_opacity, _set_display("surface_opacity", float), 1.0, 0.2, 1.0, 0.05,
         interactive=True,
@@ -500,6 +507,29 @@ def _build() -> tuple[Control, ...]:
 
 
 CONTROLS: tuple[Control, ...] = _build()
+# what the presenter mode keeps on screen: the slips, friction, load, theory, shape, surface
+PRESENTER_KEYS = frozenset({
+    "presenter", "theory", "definition", "sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "phi_gamma",
+    "gamma_deg", "phi_psi", "mu", "mu_inf", "Fz", "shape", "quantity",
+})  # fmt: skip
+PRESENTER_LINE_SCALE = 2.0  # lines on a projector
+
+
+def shown(c: Control, state: ExplorerState) -> bool:
+    """Whether control ``c`` is on screen in ``state``: its own rule, and in the presenter mode
+    only the controls of :data:`PRESENTER_KEYS`."""
+    if state.presenter and c.key not in PRESENTER_KEYS:
+        return False
+    return bool(c.visible(state)) if c.visible is not None else True
+
+
+def _set_presenter(st: ExplorerState, v: Any) -> ExplorerState:
+    on = bool(v)
+    return replace(
+        st, presenter=on, display=replace(st.display, line_scale=PRESENTER_LINE_SCALE if on else 1.0)
+    )
+
+
 BY_KEY: dict[str, Control] = {c.key: c for c in CONTROLS}
 if len(BY_KEY) != len(CONTROLS):  # pragma: no cover - a programming error
     raise RuntimeError("two controls share a key")

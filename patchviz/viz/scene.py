@@ -105,6 +105,8 @@ class DisplayOptions:
     height_scale : scene metres of height per Pa; None = auto (:func:`auto_height_scale`).
     surface_opacity : opacity of the stress surface, in (0, 1].
     highlight : edge kinds drawn three times thicker (a lesson's "look at" this edge).
+    line_scale : every line (edges, bristles, vectors, outlines) this many times thicker (> 0;
+        the presenter mode's projector lines).
     """
 
     quantity: str = "qt"
@@ -121,8 +123,12 @@ class DisplayOptions:
     height_scale: float | None = None
     surface_opacity: float = 0.9
     highlight: tuple[str, ...] = ()
+    line_scale: float = 1.0
 
     def __post_init__(self) -> None:
+        if not _is_pos_finite(self.line_scale) or float(self.line_scale) > 10.0:
+            raise ValueError(f"line_scale = {self.line_scale!r} is out of range; valid range: (0, 10]")
+        object.__setattr__(self, "line_scale", float(self.line_scale))
         hl = tuple(self.highlight)
         bad = [k for k in hl if k not in HIGHLIGHT_EDGES]
         if bad:
@@ -1039,7 +1045,15 @@ def build_patch_scene(
         "value_max": float(np.max(np.abs(q))),
         "max_deflection": float(np.max(np.hypot(f.ux, f.uy))),
     }
+    lines = _scaled(lines, opts.line_scale)
     return SceneData(meshes, lines, labels, _colorbar(opts.quantity, signed, vmin, vmax), legend, info)
+
+
+def _scaled(lines: dict[str, LinesItem], k: float) -> dict[str, LinesItem]:
+    """The lines ``k`` times thicker (unchanged for k = 1)."""
+    if k == 1.0:
+        return lines
+    return {n: LinesItem(ln.points, ln.colors, ln.thickness * k) for n, ln in lines.items()}
 
 
 # ---------------------------------------------------------------------- the static scene
@@ -1148,6 +1162,7 @@ def build_static_scene(params: TyreParams, opts: DisplayOptions | None = None) -
         "scale_tick": tick,
         "axes_length": float(La),
     }
+    lines = _scaled(lines, opts.line_scale)
     return SceneData(meshes, lines, labels, None, legend, info)
 
 
