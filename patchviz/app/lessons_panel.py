@@ -61,12 +61,10 @@ class LessonPanel:
             self.h["lesson"] = gui.add_dropdown(
                 "Lesson", (NO_LESSON, *self.lessons.values()), initial_value=NO_LESSON
             )
-            self.h["prev"] = gui.add_button("◀ Previous step", disabled=True)
-            self.h["next"] = gui.add_button("Next step ▶", disabled=True)
-            self.text = gui.add_markdown(
-                "Pick a lesson: each step sets the explorer to a state of the book and says what to "
-                "look at and what to ask."
-            )
+            # shown once a lesson is picked (a closed lesson box takes one line)
+            self.h["prev"] = gui.add_button("◀ Previous step", disabled=True, visible=False)
+            self.h["next"] = gui.add_button("Next step ▶", disabled=True, visible=False)
+            self.text = gui.add_markdown("", visible=False)
         self.h["lesson"].on_update(self._picked)
         self.h["prev"].on_click(lambda _e: self.go(self.n - 1))
         self.h["next"].on_click(lambda _e: self.go(self.n + 1))
@@ -80,7 +78,6 @@ class LessonPanel:
         if title == NO_LESSON:
             self.lesson, self.n = None, 0
             self._update_buttons()
-            self.text.content = "No lesson: the explorer is yours."
             return
         try:
             self.lesson = load_lesson(self._by_title[title])
@@ -133,6 +130,10 @@ class LessonPanel:
 
     def _update_buttons(self) -> None:
         m = len(self.lesson) if self.lesson is not None else 0
+        on = self.lesson is not None
+        for w in (self.h["prev"], self.h["next"], self.text):
+            if w.visible != on:
+                w.visible = on
         self.h["prev"].disabled = not (self.lesson is not None and self.n > 1)
         self.h["next"].disabled = not (self.lesson is not None and self.n < m)
 

@@ -76,7 +76,7 @@ _KEY_SCOPE_JS = (
     "t.closest('[role=slider],[role=combobox],[role=tab],input,textarea,select'))e.stopPropagation();});}"
 )
 # the presenter mode: every text of the panels larger (Mantine sizes in rem follow the root font)
-PRESENTER_CSS = "<style>html{font-size:19px}</style>"
+PRESENTER_CSS = "<style>html{font-size:18px}</style>"
 KEY_SCOPE_HTML = (
     '<img alt="" style="display:none" src="data:image/gif;base64,R0lGODlhAQABAAAAACw=" '
     f'onerror="{_KEY_SCOPE_JS}" onload="{_KEY_SCOPE_JS}">'
