@@ -4,6 +4,9 @@ Prints, for several grids: the time of one solve (fields stored, as the explorer
 forces only), the cost of a batched Gough curve in ns per bristle evaluation, and the error of the
 forces against the closed forms (3.31) (rectangle) and the row-by-row ellipse solution.
 
+Then, when the core has the law registry (patchviz.core.laws), the cost of each pressure and
+friction law on the 100 × 40 grid relative to the parabolic/Coulomb path.
+
 Run:  python benchmarks/bench_steady.py [--repeat 50] [--points 200]
 """
 
@@ -64,6 +67,34 @@ def main() -> None:
                 f"{shape:12s} {n_xi:4d}x{n_eta:<4d} {t_fields * 1e3:12.3f} ms {t_one * 1e3:6.3f} ms "
                 f"{ns_b:17.1f} {ef / mufz:14.2e} {em / (mufz * p.a):17.2e}"
             )
+    laws_timing(args.repeat, args.points)
+
+
+def laws_timing(repeat: int, points: int) -> None:
+    try:
+        from patchviz.core import laws
+    except ImportError:  # a core without the law registry
+        return
+    base = table_6_1("rectangular")
+    cases = [
+        ("parabolic + coulomb", base),
+        ("uniform", base.replace(pressure=laws.Uniform())),
+        ("power n = 2.5", base.replace(pressure=laws.Power(2.5))),
+        ("asymmetric 0.1", base.replace(pressure=laws.Asymmetric(0.1))),
+        ("bimodal 0.2", base.replace(pressure=laws.Bimodal(0.2))),
+        ("table (5 knots)", base.replace(pressure=laws.Table(s=(0, 0.2, 0.5, 0.8, 1), q=(0, 1, 1.2, 1, 0)))),
+        ("static_kinetic 1/0.7", base.replace(friction=laws.StaticKinetic(1.0, 0.7))),
+        ("velocity 1/0.7, vS 3", base.replace(friction=laws.Velocity(1.0, 0.7, 3.0, 1.0))),
+    ]
+    sy = np.linspace(-0.6, 0.6, points)
+    print(f"\n== laws: batched Gough curve, 100 x 40, {points} points, phi = 1 1/m, sigma_x = 0.05 ==")
+    ref = None
+    for label, p in cases:
+        g = make_grid(p, 100, 40)
+        t = best_time(lambda p=p, g=g: march(p, 0.05, sy, 1.0, g, Vr=10.0), max(3, repeat // 10))
+        ns = t / (points * 40 * 100) * 1e9
+        ref = ns if ref is None else ref
+        print(f"{label:24s} {ns:8.1f} ns/bristle  {ns / ref:5.2f} x")
 
 
 if __name__ == "__main__":

@@ -10,6 +10,9 @@
    and speed (4.38)/(4.41) (thin tyre), constant input at s = 2a against the steady solver (4.11),
    compliant steady state against the rigid one.
 
+3. When the core has the law registry (patchviz.core.laws): the cost of each law's transient
+   (rigid and compliant carcass, 100 × 40, 300 steps, forces only) relative to Coulomb's.
+
 Run:  python benchmarks/bench_transient.py [--repeat 30]
 """
 
@@ -167,6 +170,29 @@ def main() -> None:
     )
     timings(args.repeat)
     errors()
+    laws_timing(args.repeat)
+
+
+def laws_timing(repeat: int) -> None:
+    try:
+        from patchviz.core import laws
+    except ImportError:  # a core without the law registry
+        return
+    print(f"\n== laws: distance 6a, grid 100 x 40, 300 steps, store none, medians of {repeat} runs ==")
+    prog = TransientInput.step(0.05, 0.1, 1.0)
+    for carcass in ("rigid", "compliant"):
+        base = table_6_1("rectangular", compliant=carcass == "compliant")
+        cases = [
+            ("parabolic + coulomb", base),
+            ("bimodal 0.2", base.replace(pressure=laws.Bimodal(0.2))),
+            ("static_kinetic 1/0.7", base.replace(friction=laws.StaticKinetic(1.0, 0.7))),
+            ("velocity 1/0.7, vS 3", base.replace(friction=laws.Velocity(1.0, 0.7, 3.0, 1.0))),
+        ]
+        ref = None
+        for label, p in cases:
+            med, _ = median_time(lambda p=p: solve_transient(p, prog, 6 * p.a, store="none", Vr=10.0), repeat)
+            ref = med if ref is None else ref
+            print(f"{carcass:10s} {label:24s} {med * 1e3:8.2f} ms  {med / ref:5.2f} x")
 
 
 if __name__ == "__main__":

@@ -61,23 +61,47 @@ def _route(
     params = scn.tyre
     n_xi, n_eta = scn.solve.grid
     grid = make_grid(params, n_xi, n_eta)
+    Vr = scn.slip.rolling_speed
+    notes = law_notes(params)
     if scn.solve.theory == "exact":
         pg = np.asarray(scn.slip.phi_gamma if phi_gamma is None else phi_gamma, dtype=float)
         pp = np.asarray(phi, dtype=float) - pg
-        return exact.solve_exact(params, sigma_x, sigma_y, pg, pp, grid=grid, method=method, fields=fields)
+        res = exact.solve_exact(
+            params, sigma_x, sigma_y, pg, pp, grid=grid, method=method, fields=fields, Vr=Vr
+        )
+        return replace(res, notes=tuple(res.notes) + notes, My=params.My) if notes or params.My else res
     res = None
     if method in ("auto", "closed_form"):
         try:
             res = closed.closed_form(params, sigma_x, sigma_y, phi, grid=grid if fields else None)
-        except ValueError:
+        except ValueError as e:
             if method == "closed_form":
                 raise
+            if not params.book_laws:
+                notes = notes + (f"{e} -- solved by the numerical route (method = 'auto')",)
     if res is None:
-        res = solve_numerical(params, sigma_x, sigma_y, phi, grid=grid, fields=fields, richardson=richardson)
+        res = solve_numerical(
+            params, sigma_x, sigma_y, phi, grid=grid, fields=fields, richardson=richardson, Vr=Vr
+        )
+    if notes or params.My:
+        res = replace(res, notes=tuple(res.notes) + notes, My=params.My)
     if phi_gamma is not None:  # the classic theory uses ϕ only; keep the split for the wheel and readouts
         pg = np.broadcast_to(np.asarray(phi_gamma, dtype=float), np.shape(res.Fx)).copy()
         res = replace(res, phi_gamma=pg, phi_psi=np.asarray(res.phi, dtype=float) - pg)
     return res
+
+
+def law_notes(params: Any) -> tuple[str, ...]:
+    """Notes on the tyre's laws that a reader of the result must know (e.g. a pressure that is
+    not concave, for which the book's lemmata do not hold)."""
+    out: list[str] = []
+    if not params.pressure.concave:
+        out.append(
+            f"pressure law {params.pressure.name!r} is not concave along the rows: the book's Assumption "
+            "3.1.2 does not hold, nor the lemmata of Sect. 3.2 built on it (one adhesion zone then one "
+            "sliding zone per row); sliding zones may split and re-adhesion occur without spin"
+        )
+    return tuple(out)
 
 
 def solve(
@@ -338,6 +362,7 @@ class TransientRun:
     s: np.ndarray
     models: dict[str, dict[str, np.ndarray]]
     full: Any = None
+    t: np.ndarray | None = None  # time t = s/Vr, s (when the scenario gives slip.Vr or an input in t)
 
     def to_dict(self) -> dict[str, Any]:
         tr = self.scenario.transient
@@ -349,6 +374,9 @@ class TransientRun:
             "distance": tr.distance,
             "initial": tr.initial,
         }
+        if self.t is not None:
+            d["t"] = self.t.tolist()
+            d["Vr"] = self.scenario.slip.rolling_speed
         if self.full is not None:
             d["sigma_prime"] = _resample(self.full.s, np.asarray(self.full.sigma_prime), self.s).tolist()
             d["delta"] = _resample(self.full.s, np.asarray(self.full.delta), self.s).tolist()
@@ -424,12 +452,18 @@ def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> Transie
                 init_exact = ("steady", (i0.sigma_x, i0.sigma_y, i0.phi_gamma, i0.phi_psi))
             full = exact.solve_exact_transient(
                 params, knots, esx, esy, epg, epp, tr.distance, n_out=tr.n_out, n_xi=n_xi, n_eta=n_eta,
-                initial=init_exact,
+                initial=init_exact, Vr=scn.slip.rolling_speed,
             )  # fmt: skip
             out[name] = {k: np.asarray(getattr(full, k), dtype=float) for k in ("Fx", "Fy", "Mz")}
         elif name == "full_contact_patch":
             full = pde.solve_transient(
-                params, program, tr.distance, n_xi=n_xi, n_eta=n_eta, initial=initial_pde
+                params,
+                program,
+                tr.distance,
+                n_xi=n_xi,
+                n_eta=n_eta,
+                initial=initial_pde,
+                Vr=scn.slip.rolling_speed,
             )
             out[name] = {k: _resample(np.asarray(full.s), np.asarray(getattr(full, k)), s_out)
                          for k in ("Fx", "Fy", "Mz")}  # fmt: skip
@@ -447,4 +481,6 @@ def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> Transie
         for k, v in vals.items():
             if not np.all(np.isfinite(v)):
                 raise ValueError(f"the {name} model gave non-finite {k}; check the inputs")
-    return TransientRun(scenario=scn, s=s_out, models=out, full=full)
+    timed = scn.slip.Vr is not None or (tr.input is not None and "t" in tr.input)
+    t_out = s_out / scn.slip.rolling_speed if timed else None
+    return TransientRun(scenario=scn, s=s_out, models=out, full=full, t=t_out)

@@ -85,7 +85,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-from .core import slips
+from .core import laws, slips
 from .core.grid import MAX_GRID_POINTS, validate_grid
 from .core.params import SHAPES, TyreParams
 
@@ -93,7 +93,8 @@ SCHEMA_VERSION = 1
 MAX_FILE_BYTES = 1_000_000
 SECTIONS = ("meta", "tyre", "slip", "solve", "transient")
 META_KEYS = ("title", "description", "reference", "note")
-TYRE_KEYS = ("shape", "a", "b", "Fz", "mu", "k", "kx", "ky", "C_sigma", "Cx", "Cy", "Rr", "eps_gamma", "thin")
+TYRE_KEYS = ("shape", "a", "b", "Fz", "mu", "k", "kx", "ky", "C_sigma", "Cx", "Cy", "Rr", "eps_gamma", "thin",
+             "pressure", "friction")  # fmt: skip
 STIFFNESS_KEYS = ("k", "kx", "ky", "C_sigma")
 DEFINITIONS = ("theoretical", "practical", "geometrical")
 SLIP_KEYS: dict[str, tuple[str, ...]] = {
@@ -119,6 +120,7 @@ INITIAL_CONDITIONS = ("undeformed", "steady")
 MAX_DISTANCE = 100.0  # m
 MAX_INPUT_ROWS = 10_000
 MAX_N_OUT = 20_001
+MAX_VR = 1000.0  # m/s
 _INF_STRINGS = ("inf", "+inf", "infinity", "+infinity")
 
 
@@ -222,12 +224,38 @@ _TYRE_NUMBERS: dict[str, tuple[str, Any, str]] = {
 }
 
 
-def _tyre_from_table(table: Any) -> tuple[TyreParams, dict[str, Any]]:
-    """Validate a [tyre] table: the parameters and the normalised table (floats, given keys only)."""
+def _law_from_table(family: str, table: Any, base_dir: Any, known: Any) -> Any:
+    """The [tyre.<family>] law; ``known`` (a law) is reused when its table is the same (a file
+    named in it is then not read again)."""
+    if known is not None and isinstance(table, Mapping) and dict(table) == known.to_dict():
+        return known
+    if not isinstance(table, Mapping):
+        raise ValueError(
+            f"tyre.{family} = {_show(table)} is not a table; valid: [tyre.{family}] with law = ... and its "
+            f"parameters (laws: {', '.join(laws.list_laws(family)[family])})"
+        )
+    return laws.build(family, dict(table), base_dir)
+
+
+def _tyre_from_table(
+    table: Any, base_dir: Any = None, known: TyreParams | None = None
+) -> tuple[TyreParams, dict[str, Any]]:
+    """Validate a [tyre] table: the parameters and the normalised table (floats, given keys only).
+
+    [tyre.pressure] and [tyre.friction] name a law and its parameters (:mod:`patchviz.core.laws`);
+    a file of the pressure table is resolved relative to ``base_dir``. ``known`` (the tyre the
+    table was made from) lets an unchanged law be reused."""
     t = _table("tyre", table)
     _unknown("tyre", t, TYRE_KEYS)
     spec: dict[str, Any] = {}
+    if "mu" in t and "friction" in t:
+        raise ValueError(
+            f"tyre.mu = {_show(t['mu'])} and a [tyre.friction] table are both given; valid: tyre.mu (the "
+            "Coulomb shorthand) or [tyre.friction] law = ..., not both"
+        )
     for key in ("shape", "a", "b", "Fz", "mu"):
+        if key == "mu" and "friction" in t:
+            continue
         if key not in t:
             if key == "shape":
                 raise ValueError("tyre.shape is missing; valid values: 'rectangular', 'elliptical'")
@@ -237,7 +265,11 @@ def _tyre_from_table(table: Any) -> tuple[TyreParams, dict[str, Any]]:
         if key not in t:
             continue
         v = t[key]
-        if key == "shape":
+        if key in ("pressure", "friction"):
+            law = _law_from_table(key, v, base_dir, getattr(known, key) if known is not None else None)
+            spec[key] = law.to_dict()  # normalised: floats (inf from "inf"), every parameter
+            spec.setdefault("_laws", {})[key] = law
+        elif key == "shape":
             spec[key] = _choice("tyre.shape", v, SHAPES)
         elif key == "thin":
             if not isinstance(v, bool):
@@ -271,8 +303,12 @@ def _tyre_from_table(table: Any) -> tuple[TyreParams, dict[str, Any]]:
             f"tyre.thin = true with tyre.shape = {spec['shape']!r}: the thin-tyre line model (Sect. 3.4) "
             "is defined on the rectangular patch; valid: tyre.shape = 'rectangular' or tyre.thin = false"
         )
+    kw = {k: v for k, v in spec.items() if k not in ("pressure", "friction", "_laws")}
+    kw.update(spec.pop("_laws", {}))
     try:
-        params = TyreParams.create(**spec)
+        params = TyreParams.create(**kw)
+        if params.pressure is not None:
+            params.pressure.check_geometry(params)
     except ValueError as e:  # cross-field checks of TyreParams
         raise ValueError(f"tyre: {e}") from None
     return params, spec
@@ -294,6 +330,11 @@ def _tyre_table_of(params: TyreParams) -> dict[str, Any]:
     if params.Cx is not None:
         d["Cx"], d["Cy"] = params.Cx, params.Cy
     d.update(Rr=params.Rr, eps_gamma=params.eps_gamma, thin=params.thin)
+    if params.pressure.name != "parabolic":
+        d["pressure"] = params.pressure.to_dict()
+    if params.friction_law is not None:
+        del d["mu"]
+        d["friction"] = params.friction.to_dict()
     return d
 
 
@@ -334,8 +375,11 @@ def _infer_definition(keys: Iterable[str]) -> str:
 
 
 def _slip_from_table(table: Any, Rr: float = 0.3, eps_gamma: float = 0.0) -> SlipSpec:
-    t = _table("slip", table)
-    _unknown("slip", t, ("definition", *ALL_SLIP_KEYS))
+    t = dict(_table("slip", table))
+    _unknown("slip", t, ("definition", "Vr", *ALL_SLIP_KEYS))
+    Vr = None
+    if "Vr" in t:
+        Vr = _num("slip.Vr", t.pop("Vr"), f"> 0 and <= {MAX_VR:g} (m/s)", lambda v: 0.0 < v <= MAX_VR)
     if "definition" in t:
         definition = _choice("slip.definition", t["definition"], DEFINITIONS)
         allowed = SLIP_KEYS[definition]
@@ -355,7 +399,9 @@ def _slip_from_table(table: Any, Rr: float = 0.3, eps_gamma: float = 0.0) -> Sli
                 f"{' | '.join(group)}" + (" (phi = phi_gamma + phi_psi)" if group[0] == "phi" else "")
             )
     values = {k: _slip_value(k, t[k]) for k in SLIP_KEYS[definition] if k in t}
-    return _resolve(definition, values, Rr, eps_gamma)
+    spec = _resolve(definition, values, Rr, eps_gamma)
+    return spec if Vr is None else SlipSpec(spec.definition, spec.values, spec.sigma_x, spec.sigma_y,
+                                            spec.phi_gamma, spec.phi_psi, Vr)  # fmt: skip
 
 
 def _angle(values: Mapping[str, float], name: str) -> float:
@@ -414,10 +460,19 @@ class SlipSpec:
     sigma_y: float
     phi_gamma: float
     phi_psi: float
+    Vr: float | None = None  # rolling speed, m/s (None: the default of speed-dependent laws)
 
     def __post_init__(self) -> None:
         _choice("slip.definition", self.definition, DEFINITIONS)
         object.__setattr__(self, "values", dict(self.values))
+        if self.Vr is not None:
+            object.__setattr__(self, "Vr", _num("slip.Vr", self.Vr, f"> 0 and <= {MAX_VR:g} (m/s)",
+                                                lambda v: 0.0 < v <= MAX_VR))  # fmt: skip
+
+    @property
+    def rolling_speed(self) -> float:
+        """Vr, m/s: the given value or :data:`patchviz.core.laws.DEFAULT_VR`."""
+        return laws.DEFAULT_VR if self.Vr is None else self.Vr
 
     @property
     def phi(self) -> float:
@@ -471,8 +526,11 @@ class SlipSpec:
         return cls.from_values(v, "theoretical")
 
     def to_dict(self) -> dict[str, Any]:
-        """The [slip] table: ``definition`` and the user's keys."""
-        return {"definition": self.definition, **self.values}
+        """The [slip] table: ``definition``, the user's keys and ``Vr`` when given."""
+        d = {"definition": self.definition, **self.values}
+        if self.Vr is not None:
+            d["Vr"] = self.Vr
+        return d
 
 
 # ---------------------------------------------------------------------------------------------
@@ -609,9 +667,24 @@ def _transient_from_table(table: Any, slip: SlipSpec, Rr: float, eps_gamma: floa
 def _input_table(table: Any, definition: str, distance: float) -> dict[str, list[float]]:
     t = _table("transient.input", table)
     allowed = SLIP_KEYS[definition]
-    _unknown("transient.input", t, ("s", *allowed))
+    _unknown("transient.input", t, ("s", "t", *allowed))
+    if "s" in t and "t" in t:
+        raise ValueError(
+            "transient.input.s and transient.input.t are alternatives; valid: distances s (m) or times t (s, "
+            "with s = Vr t from slip.Vr)"
+        )
+    if "t" in t:
+        t = {("s" if k == "t" else k): v for k, v in t.items()}
+        try:
+            out = _input_table(t, definition, distance)
+        except ValueError as e:
+            raise ValueError(str(e).replace("transient.input.s", "transient.input.t").replace(
+                "distances, m", "times, s").replace("(m)", "(s)")) from None  # fmt: skip
+        return {("t" if k == "s" else k): v for k, v in out.items()}
     if "s" not in t:
-        raise ValueError("transient.input.s is missing; valid: an ascending list of distances, m")
+        raise ValueError(
+            "transient.input.s is missing; valid: an ascending list of distances, m (or times t, s)"
+        )
     out: dict[str, list[float]] = {}
     for k, v in t.items():
         name = f"transient.input.{k}"
@@ -672,7 +745,7 @@ class Scenario:
             raise ValueError(f"solve = {self.solve!r} is not a SolveOptions")
         spec = None
         if self.tyre_spec is not None:
-            params, spec = _tyre_from_table(self.tyre_spec)
+            params, spec = _tyre_from_table(self.tyre_spec, known=self.tyre)
             if params != self.tyre:
                 spec = None
         object.__setattr__(self, "tyre_spec", spec if spec is not None else _tyre_table_of(self.tyre))
@@ -714,12 +787,16 @@ class Scenario:
                 return s_, *(np.full(2, v) for v in (sl.sigma_x, sl.sigma_y, sl.phi_gamma, sl.phi_psi))
             return s_, np.full(2, sl.sigma_x), np.full(2, sl.sigma_y), np.full(2, sl.phi)
         table = tr.input
-        s_ = np.asarray(table["s"], dtype=float)
+        s_ = (
+            np.asarray(table["s"], dtype=float)
+            if "s" in table
+            else np.asarray(table["t"], dtype=float) * sl.rolling_speed
+        )
         out = np.empty((4, s_.size))
         for i in range(s_.size):
             values = dict(sl.values)
             for k, col in table.items():
-                if k == "s":
+                if k in ("s", "t"):
                     continue
                 for group in _SLIP_GROUPS:
                     if k in group:
@@ -801,6 +878,8 @@ class Scenario:
 
 def _apply(d: dict[str, Any], scn: Scenario, section: str, key: str, value: Any) -> None:
     table = d.setdefault(section, {})
+    if section == "tyre" and key in ("mu", "friction"):
+        table.pop("friction" if key == "mu" else "mu", None)  # alternatives: the new one replaces the other
     if section == "tyre" and key in STIFFNESS_KEYS:
         if key in ("kx", "ky"):
             had_pair = "kx" in table or "ky" in table
@@ -828,8 +907,9 @@ def _apply(d: dict[str, Any], scn: Scenario, section: str, key: str, value: Any)
 
 # ---------------------------------------------------------------------------------------------
 # building, loading, saving
-def scenario_from_dict(d: Mapping[str, Any]) -> Scenario:
-    """Validate a schema dict (as read from TOML or JSON) and build the :class:`Scenario`."""
+def scenario_from_dict(d: Mapping[str, Any], base_dir: str | os.PathLike | None = None) -> Scenario:
+    """Validate a schema dict (as read from TOML or JSON) and build the :class:`Scenario`.
+    ``base_dir`` resolves file names in it (a pressure table); default the working directory."""
     if not isinstance(d, Mapping):
         raise ValueError(f"a scenario must be a table (TOML) or an object (JSON), got {type(d).__name__}")
     for k in d:
@@ -848,7 +928,7 @@ def scenario_from_dict(d: Mapping[str, Any]) -> Scenario:
         raise ValueError(
             "tyre is missing; valid: a [tyre] table with shape, a, b, Fz, mu and a tread stiffness"
         )
-    params, spec = _tyre_from_table(d["tyre"])
+    params, spec = _tyre_from_table(d["tyre"], base_dir)
     slip = _slip_from_table(d.get("slip", {}), params.Rr, params.eps_gamma)
     solve = _solve_from_table(d.get("solve", {}))
     transient = None
@@ -1006,7 +1086,7 @@ def load_scenario(source: str | os.PathLike | Mapping | Scenario) -> Scenario:
         return default_scenario()
     d = read_scenario_dict(source)
     try:
-        return scenario_from_dict(d)
+        return scenario_from_dict(d, base_dir=Path(source).parent)
     except ValueError as e:
         raise ValueError(f"{Path(source)}: {e}") from None
 

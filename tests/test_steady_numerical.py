@@ -250,7 +250,8 @@ def test_kernel_matches_python_reference():
         out = np.zeros((2, 4))
         rows = np.zeros((2, g.n_eta))
         f = [np.empty((2,) + g.shape) for _ in range(4)]
-        fn(sx, sy, ph, RECT.kx, RECT.ky, RECT.mu, steady.adhesion_tolerance(RECT), g.xL, g.eta, g.h,
+        fn(sx, sy, ph, RECT.kx, RECT.ky, *steady.friction_face(RECT), steady.adhesion_tolerance(RECT),
+           g.xL, g.eta, g.h,
            g.width, np.ascontiguousarray(g.qz_march), True, *f, out, rows)  # fmt: skip
         outs.append((out, f + [rows]))
     np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-13)

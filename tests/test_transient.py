@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from patchviz.core import make_grid, table_6_1
-from patchviz.core.steady import adhesion_tolerance, solve_numerical
+from patchviz.core.steady import adhesion_tolerance, friction_face, solve_numerical
 from patchviz.core.transient import (
     InitialField,
     TransientInput,
@@ -427,8 +427,10 @@ def test_kernel_jacobian_is_exact():
 
         def F(ex, ey, p=p, g=g, ux=ux, uy=uy, bx=bx, by=by, dm=dm, res=res, ints=ints):
             grid_args = (g.h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march)
-            tread = (p.kx, p.ky, p.mu, adhesion_tolerance(p))
-            _pass(ux, uy, bx, by, *tread, *grid_args, *ints, ex, ey, True, -1, False, dm, dm, dm, dm, res)
+            tread = (p.kx, p.ky, *friction_face(p), adhesion_tolerance(p))
+            st = np.zeros_like(ux)
+            _pass(ux, uy, bx, by, st, st.copy(), *tread, *grid_args, *ints, ex, ey, True, -1, False, dm, dm,
+                  dm, dm, dm, res)  # fmt: skip
             return res.copy()
 
         e0, eps = (3e-5, -2e-5), 1e-9

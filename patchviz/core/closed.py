@@ -43,9 +43,14 @@ __all__ = [
     "lateral_spin",
     "applicable",
     "closed_form",
+    "translational_uniform",
+    "translational_static_kinetic",
+    "LAWS",
+    "holds_for",
 ]
 
-CLOSED_FORMS = ("vanishing_sliding", "translational", "pure_spin", "lateral_spin")
+CLOSED_FORMS = ("vanishing_sliding", "translational", "pure_spin", "lateral_spin", "translational_uniform",
+                "translational_static_kinetic")  # fmt: skip
 
 # Gauss-Legendre rule used across η on the ellipse (the row integrands are trigonometric
 # polynomials of degree <= 5 in u, η = b sin u: 24 nodes per piece give round-off accuracy).
@@ -191,6 +196,11 @@ def _require_isotropic(params: TyreParams, name: str) -> None:
         )
 
 
+def _require_laws(params: TyreParams, name: str) -> None:
+    if not holds_for(name, params):
+        raise ValueError(_law_reason(params, name))
+
+
 def _require_thin(params: TyreParams, name: str) -> None:
     if not params.thin:
         raise ValueError(
@@ -316,6 +326,7 @@ def translational(
     sx, sy, ph = _slips(sigma_x, sigma_y, 0.0)
     if math.isinf(params.mu):
         return vanishing_sliding(params, sx, sy, ph, grid)
+    _require_laws(params, "translational")
     _require_isotropic(params, "translational")
     grid = _check_grid(params, grid)
     mu, Fz, a = params.mu, params.Fz, params.a
@@ -372,6 +383,126 @@ def translational(
     return _result(params, sx, sy, ph, Fx, Fy, Mz, adh, "translational", eqs, grid, fields, edges, lam)
 
 
+# ------------------------------------------------------ 2b. translational slip beyond the book
+def _translational_1d(
+    params: TyreParams, sx: np.ndarray, sy: np.ndarray, grid: PatchGrid | None, kind: str
+) -> SteadyResult:
+    """Pure translational slip on the rectangle (or thin tyre), isotropic tread, for the laws
+    the book does not treat (derivations in docs/LAWS.md). ``kind``:
+
+    "uniform" — qz = q0 = Fz/(4ab), Coulomb μ: adhesion u = σξ up to ξS = μq0/(kσ); with
+    σu = μFz/(2Cσ): F_t = Cσσ σ̂ for σ <= σu, else F_t = μFz(1 − σu/(2σ)) σ̂ (never μFz: the
+    leading bristles always adhere), Mz = −(μFz/(2a)) ξS (a/2 − ξS/6) σy/σ (−aCσσy/3 for σ <= σu).
+
+    "static_kinetic" — parabola (3.9), adhesion up to μs qz, sliding at μk qz: θ = σ/σcr,s with
+    σcr,s = 3μsFz/Cσ, ξS = 2a(1 − θ), t = 1 − θ:
+    F_t = [Cσσ t² + μk Fz θ²(3 − 2θ)] σ̂, Mz = [Cσ a σ t²(1 − 4t/3) − 3aμkFz t²(1 − t)²] σy/σ
+    for θ < 1; F_t = μkFz σ̂, Mz = 0 for θ >= 1. μk = μs gives (3.31).
+    """
+    if params.shape != "rectangular" and not params.thin:
+        raise ValueError(
+            f"the {kind} closed form of pure translational slip is derived for the rectangular patch "
+            f"(and the thin tyre); shape = {params.shape!r}: use method = 'numerical'"
+        )
+    _require_isotropic(params, f"translational ({kind})")
+    grid = _check_grid(params, grid)
+    a, Fz, k, Cs = params.a, params.Fz, params.k, params.C_sigma
+    sig = np.hypot(sx, sy)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hat_x = np.where(sig > 0.0, sx / np.where(sig > 0.0, sig, 1.0), 0.0)
+        hat_y = np.where(sig > 0.0, sy / np.where(sig > 0.0, sig, 1.0), 0.0)
+        safe = np.where(sig > 0.0, sig, 1.0)
+        if kind == "uniform":
+            mu = params.friction.mu
+            su = mu * Fz / (2.0 * Cs)
+            lin = sig <= su
+            xs = np.where(lin, 2.0 * a, 2.0 * a * su / safe)
+            Ft = np.where(lin, Cs * sig, mu * Fz * (1.0 - su / (2.0 * safe)))
+            M = np.where(lin, -a * Cs * sig / 3.0, -(mu * Fz / (2.0 * a)) * xs * (0.5 * a - xs / 6.0))
+            mus = muk = mu
+        else:
+            mus, muk = params.friction.mu_s, params.friction.mu_k
+            th = sig / (3.0 * mus * Fz / Cs)
+            full = th >= 1.0
+            t = np.clip(1.0 - th, 0.0, 1.0)
+            xs = 2.0 * a * t
+            Ft = np.where(full, muk * Fz, Cs * sig * t**2 + muk * Fz * th**2 * (3.0 - 2.0 * th))
+            M = np.where(
+                full,
+                0.0,
+                Cs * a * sig * t**2 * (1.0 - 4.0 * t / 3.0) - 3.0 * a * muk * Fz * t**2 * (1.0 - t) ** 2,
+            )
+    Fx, Fy, Mz = Ft * hat_x, Ft * hat_y, M * hat_y
+    adh = np.where(sig > 0.0, xs / (2.0 * a), 1.0)
+    fields = None
+    edges: tuple[Edge, ...] = ()
+    if _wants_fields(grid, sx, sy):
+        sv, hx, hy, x_s = float(sig), float(hat_x), float(hat_y), float(xs)
+        xi, qz = grid.xi, _node_pressure(params, grid)
+        adhesion = (xi <= x_s) if sv > 0.0 else np.ones(grid.shape, dtype=bool)
+        mag = np.where(adhesion, sv * xi, muk * qz / k)
+        dq = np.gradient(qz, axis=-1) / grid.h[:, None]
+        vs = np.where(adhesion, 0.0, np.abs(sv - muk / k * dq))
+        fields = _fields(grid, params, qz, mag * hx, mag * hy, vs, adhesion)
+        edges = outline_edges(params)
+        if sv > 0.0:
+            edges = edges + (_cross_edge(params, "sliding", a - x_s),)
+    eqs = ("2.2a", "2.2b", "2.24a", "2.24b", "3.10", "3.12", "3.26")
+    _ = mus
+    return _result(params, sx, sy, 0.0 * sx, Fx, Fy, Mz, adh, f"translational-{kind}", eqs, grid, fields,
+                   edges, xs)  # fmt: skip
+
+
+def translational_uniform(
+    params: TyreParams, sigma_x: Any, sigma_y: Any, grid: PatchGrid | None = None
+) -> SteadyResult:
+    """Pure translational slip with the uniform pressure and Coulomb friction (docs/LAWS.md)."""
+    sx, sy, _ = _slips(sigma_x, sigma_y, 0.0)
+    if params.pressure.name != "uniform" or params.friction.name != "coulomb":
+        raise ValueError(_law_reason(params, "translational_uniform"))
+    if math.isinf(params.mu):
+        return vanishing_sliding(params, sx, sy, 0.0 * sx, grid)
+    return _translational_1d(params, sx, sy, grid, "uniform")
+
+
+def translational_static_kinetic(
+    params: TyreParams, sigma_x: Any, sigma_y: Any, grid: PatchGrid | None = None
+) -> SteadyResult:
+    """Pure translational slip with the parabola (3.9) and static/kinetic friction (docs/LAWS.md)."""
+    sx, sy, _ = _slips(sigma_x, sigma_y, 0.0)
+    if params.pressure.name != "parabolic" or params.friction.name != "static_kinetic":
+        raise ValueError(_law_reason(params, "translational_static_kinetic"))
+    return _translational_1d(params, sx, sy, grid, "static_kinetic")
+
+
+#: the laws each closed form holds for: (pressure laws, friction laws); "any" = every law.
+#: vanishing sliding (μ = ∞) does not involve the pressure; the book's forms of Sects. 3.3-3.5
+#: integrate the parabola (3.9) with Coulomb's law.
+LAWS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "vanishing_sliding": (("any",), ("coulomb",)),
+    "translational": (("parabolic",), ("coulomb",)),
+    "pure_spin": (("parabolic",), ("coulomb",)),
+    "lateral_spin": (("parabolic",), ("coulomb",)),
+    "translational_uniform": (("uniform",), ("coulomb",)),
+    "translational_static_kinetic": (("parabolic",), ("static_kinetic",)),
+}
+
+
+def holds_for(name: str, params: TyreParams) -> bool:
+    """True when the closed form ``name`` holds for the tyre's pressure and friction laws."""
+    pl, fl = LAWS[name]
+    return ("any" in pl or params.pressure.name in pl) and ("any" in fl or params.friction.name in fl)
+
+
+def _law_reason(params: TyreParams, name: str | None = None) -> str:
+    names = [name] if name else [n for n in LAWS]
+    held = "; ".join(f"{n}: pressure {'/'.join(LAWS[n][0])}, friction {'/'.join(LAWS[n][1])}" for n in names)
+    return (
+        f"no closed form for pressure law {params.pressure.name!r} with friction law "
+        f"{params.friction.name!r} here: the closed forms hold for ({held}); use method = 'numerical'"
+    )
+
+
 # ------------------------------------------------------------------------------- 3. pure spin
 def _spin_values(params: TyreParams, ph: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fy (N), Mz (N·m), adhesion fraction for pure spin on the thin tyre."""
@@ -412,6 +543,7 @@ def pure_spin(params: TyreParams, phi: Any, grid: PatchGrid | None = None) -> St
     sx, sy, ph = _slips(0.0, 0.0, phi)
     if math.isinf(params.mu):
         return vanishing_sliding(params, sx, sy, ph, grid)
+    _require_laws(params, "pure_spin")
     _require_thin(params, "pure_spin")
     _require_isotropic(params, "pure_spin")
     grid = _check_grid(params, grid)
@@ -480,6 +612,7 @@ def lateral_spin(params: TyreParams, sigma_y: Any, phi: Any, grid: PatchGrid | N
     sx, sy, ph = _slips(0.0, sigma_y, phi)
     if math.isinf(params.mu):
         return vanishing_sliding(params, sx, sy, ph, grid)
+    _require_laws(params, "lateral_spin")
     _require_thin(params, "lateral_spin")
     _require_isotropic(params, "lateral_spin")
     a, mu, Fz, phcr = params.a, params.mu, params.Fz, params.phi_cr
@@ -582,8 +715,28 @@ def applicable(params: TyreParams, sigma_x: float, sigma_y: float, phi: float) -
         raise ValueError("applicable() takes scalar slips; closed_form() handles arrays")
     if math.isinf(params.mu):
         return "vanishing_sliding"
+    if not params.book_laws:
+        if bool((sx == 0.0) & (sy == 0.0) & (ph == 0.0)):
+            return "vanishing_sliding"
+        name = _beyond_book(params)
+        if (
+            name is not None
+            and bool(ph == 0.0)
+            and params.isotropic
+            and (params.shape == "rectangular" or params.thin)
+        ):
+            return name
+        return None
     for name, ok in _masks(params, sx, sy, ph).items():
         if bool(ok):
+            return name
+    return None
+
+
+def _beyond_book(params: TyreParams) -> str | None:
+    """The closed form beyond the book that holds for the tyre's laws, if any."""
+    for name in ("translational_uniform", "translational_static_kinetic"):
+        if holds_for(name, params):
             return name
     return None
 
@@ -609,6 +762,21 @@ def closed_form(
     sx, sy, ph = _slips(sigma_x, sigma_y, phi)
     if math.isinf(params.mu):
         return vanishing_sliding(params, sx, sy, ph, grid)
+    if not params.book_laws:
+        if np.all((sx == 0.0) & (sy == 0.0) & (ph == 0.0)):
+            return vanishing_sliding(params, sx, sy, ph, grid)
+        name = _beyond_book(params)
+        if name is None:
+            raise ValueError(_law_reason(params))
+        if np.any(ph != 0.0):
+            bad = float(ph.ravel()[np.flatnonzero(ph.ravel())[0]])
+            raise ValueError(
+                f"{name}: no closed form with spin (phi = {bad:g} 1/m) for pressure law "
+                f"{params.pressure.name!r} with friction law {params.friction.name!r}: "
+                "use method = 'numerical'"
+            )
+        return translational_uniform(params, sx, sy, grid) if name == "translational_uniform" else \
+            translational_static_kinetic(params, sx, sy, grid)  # fmt: skip
     masks = _masks(params, sx, sy, ph)
     for name, ok in masks.items():
         if np.all(ok):

@@ -43,6 +43,8 @@ from typing import Any
 import numpy as np
 
 from .grid import PatchGrid, make_grid
+from .laws.friction.compiled import aniso_return_lambda, return_map
+from .laws.pressure.compiled import qz_at
 from .params import TyreParams
 from .result import (
     Edge,
@@ -53,7 +55,7 @@ from .result import (
     outline_edges,
     row_polylines,
 )
-from .steady import adhesion_tolerance, aniso_return_lambda
+from .steady import adhesion_tolerance, friction_face
 
 try:
     from numba import njit
@@ -412,34 +414,32 @@ def _advance(x, y, pg, h):  # pragma: no cover
 
 
 @njit(cache=True, nogil=True)
-def _qz(x, y, a, b, rect, qstar):  # pragma: no cover
-    """Parabolic pressure (3.9) at (x, y), Pa: qz*(1 − x²/a²) or qz*(1 − x²/a² − y²/b²)."""
-    r = 1.0 - (x / a) ** 2
-    if not rect:
-        r -= (y / b) ** 2
-    return qstar * r if r > 0.0 else 0.0
-
-
-@njit(cache=True, nogil=True)
-def _friction(tx, ty, lim, kx, ky, mu, tol):  # pragma: no cover
-    """Exact return mapping of the Coulomb law (2.2), (2.3): (ux, uy, excess)."""
-    if mu == math.inf:  # vanishing sliding: always adhesion (and no inf·0 at the trailing edge)
-        return tx, ty, -1.0
-    e = math.sqrt((kx * tx) ** 2 + (ky * ty) ** 2) - lim
-    if lim <= 0.0:  # no pressure (the trailing edge): no stress, however small the trial
-        return 0.0, 0.0, e
-    if e <= tol:
-        return tx, ty, e
-    if kx == ky:
-        r = lim / (e + lim)
-        return tx * r, ty * r, e
-    lam = aniso_return_lambda(tx, ty, kx, ky, lim)
-    return tx / (1.0 + lam * kx), ty / (1.0 + lam * ky), e
+def _friction(fk, fw, tx, ty, q, kx, ky, h, tol, sl):  # pragma: no cover
+    """The friction law (fk, fw) at one step (2.2), (2.3): (ux, uy, excess, sliding), with the
+    excess |K u_t| − (limit of adhesion) (adhesion when <= tol) and the pressure q (Pa). The
+    Coulomb kind is written out (exact return mapping); the others call :func:`return_map`."""
+    if fk == 0:
+        mu = fw[0]
+        if mu == math.inf:  # vanishing sliding: always adhesion (and no inf·0 at the trailing edge)
+            return tx, ty, -1.0, False
+        lim = mu * q
+        e = math.sqrt((kx * tx) ** 2 + (ky * ty) ** 2) - lim
+        if lim <= 0.0:  # no pressure (the trailing edge): no stress, however small the trial
+            return 0.0, 0.0, e, e > tol
+        if e <= tol:
+            return tx, ty, e, False
+        if kx == ky:
+            r = lim / (e + lim)
+            return tx * r, ty * r, e, True
+        lam = aniso_return_lambda(tx, ty, kx, ky, lim)
+        return tx / (1.0 + lam * kx), ty / (1.0 + lam * ky), e, True
+    ux, uy, e, sl2, _, _, _, _ = return_map(fk, fw, tx, ty, q, kx, ky, h, tol, sl, False)
+    return ux, uy, e + tol, sl2
 
 
 @njit(cache=True, nogil=True)
 def _integrate(
-    zx, zy, X, Y, Sigma, n, sx, sy, pg, pp, kx, ky, mu, tol, a, b, rect, qstar, qlim_end
+    zx, zy, X, Y, Sigma, n, sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, qlim_end
 ):  # pragma: no cover
     """Integrate (5.4c) from (X, Y) with deflection (zx, zy) over Σ in n equal steps: exponential
     trapezoid rule ζ+ = Rϕψ(h)(ζ + h f/2) + h f+/2 with f = σ + Aϕ x, then the friction step.
@@ -452,6 +452,7 @@ def _integrate(
     fy = sy + ph * X
     vs = 0.0
     e = -1.0
+    sl = False
     for j in range(n):
         Xn, Yn = _advance(X, Y, pg, hs)
         gx = sx - ph * Yn
@@ -460,8 +461,8 @@ def _integrate(
         ty = zy + 0.5 * hs * fy
         rx = c * tx - s * ty + 0.5 * hs * gx
         ry = s * tx + c * ty + 0.5 * hs * gy
-        lim = mu * (qlim_end if j == n - 1 else _qz(Xn, Yn, a, b, rect, qstar))
-        zx, zy, e = _friction(rx, ry, lim, kx, ky, mu, tol)
+        q = qlim_end if j == n - 1 else qz_at(pk, pw, Xn, Yn, a, b, rect)
+        zx, zy, e, sl = _friction(fk, fw, rx, ry, q, kx, ky, hs, tol, sl)
         vs = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs if hs > 0.0 else 0.0
         X, Y, fx, fy = Xn, Yn, gx, gy
     if n == 0 or Sigma <= 0.0:
@@ -518,19 +519,21 @@ def _domain_code(x0, y0, pg, a, b, rect):  # pragma: no cover
 
 
 @njit(cache=True, nogil=True)
-def _steady_point(x, y, sx, sy, pg, pp, kx, ky, mu, tol, a, b, rect, qstar, qlim_end, h):  # pragma: no cover
+def _steady_point(
+    x, y, sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, qlim_end, h
+):  # pragma: no cover
     ex, ey, Sig, _ = _trace_back(x, y, pg, a, b, rect, h, 1e300)
     n = int(math.ceil(Sig / h - 1e-9))
     if n < 1:
         n = 1
     ux, uy, vs, e = _integrate(
-        0.0, 0.0, ex, ey, Sig, n, sx, sy, pg, pp, kx, ky, mu, tol, a, b, rect, qstar, qlim_end
+        0.0, 0.0, ex, ey, Sig, n, sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, qlim_end
     )
     return ux, uy, vs, e, Sig, _domain_code(ex, ey, pg, a, b, rect)
 
 
 @njit(cache=True, nogil=True)
-def _steady_kernel(sx, sy, pg, pp, kx, ky, mu, tol, a, b, rect, qstar, px, py, qlim, w, h, store,
+def _steady_kernel(sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, px, py, qlim, w, h, store,
                    ux_o, uy_o, vs_o, ex_o, sig_o, dom_o, out):  # fmt: skip  # pragma: no cover
     """Forces (and with ``store`` the node fields) for each slip point of the batch. The entry
     points and travelled distances depend on ϕγ only: they are traced once and reused while ϕγ
@@ -561,7 +564,7 @@ def _steady_kernel(sx, sy, pg, pp, kx, ky, mu, tol, a, b, rect, qstar, px, py, q
             if n < 1:
                 n = 1
             ux, uy, vs, e = _integrate(0.0, 0.0, ent_x[i], ent_y[i], Sig, n, sx[ib], sy[ib], pg[ib], pp[ib],
-                                       kx, ky, mu, tol, a, b, rect, qstar, qlim[i])  # fmt: skip
+                                       kx, ky, fk, fw, tol, a, b, rect, pk, pw, qlim[i])  # fmt: skip
             qx = kx * ux
             qy = ky * uy
             fx += w[i] * qx
@@ -592,6 +595,12 @@ def _batch(*vals: Any) -> tuple[tuple[int, ...], list[np.ndarray]]:
     return arrs[0].shape, [np.ascontiguousarray(a.reshape(-1)) for a in arrs]
 
 
+def pressure_face(params: TyreParams) -> tuple[int, np.ndarray]:
+    """(kind, p) of the tyre's pressure law for :func:`~patchviz.core.laws.pressure.compiled.qz_at`."""
+    kind, p = params.pressure.compiled(params)
+    return int(kind), np.ascontiguousarray(p, dtype=float)
+
+
 def grid_step(grid: PatchGrid) -> float:
     """Integration step along the trajectories, m: the mean cell length of the grid rows."""
     return float(np.mean(grid.h))
@@ -608,6 +617,7 @@ def solve_exact_numerical(
     n_eta: int = 40,
     fields: bool | None = None,
     step: float | None = None,
+    Vr: float | None = None,
 ) -> SteadyResult:
     """Steady state of the exact theory by integration along the trajectories (numerical route).
 
@@ -638,8 +648,9 @@ def solve_exact_numerical(
         ux = uy = vs = ex = sig = np.empty((1, 1))
         dom = np.empty((1, 1), dtype=np.int8)
     _steady_kernel(
-        sx, sy, pg, pp, float(params.kx), float(params.ky), float(params.mu), adhesion_tolerance(params),
-        float(params.a), float(params.b), params.shape == "rectangular", float(params.qz_star),
+        sx, sy, pg, pp, float(params.kx), float(params.ky), *friction_face(params, Vr),
+        adhesion_tolerance(params),
+        float(params.a), float(params.b), params.shape == "rectangular", *pressure_face(params),
         px, py, qlim, w, h, bool(fields), ux, uy, vs, ex, sig, dom, out,
     )  # fmt: skip
     return _result(params, grid, shape, sx, sy, pg, pp, out, fields, ux, uy, vs, ex, sig, dom, "numerical",
@@ -747,6 +758,7 @@ def solve_exact(
     grid: PatchGrid | None = None,
     method: str = "auto",
     fields: bool | None = None,
+    Vr: float | None = None,
 ) -> SteadyResult:
     """Steady state of the exact theory. ``method``: "closed_form" (vanishing sliding only, and on
     the ellipse only within its condition), "numerical", or "auto" (the closed form where it
@@ -767,15 +779,15 @@ def solve_exact(
         raise ValueError(
             f"solve.method = {method!r} is not valid; valid values: auto, closed_form, numerical"
         )
-    r = solve_exact_numerical(params, sigma_x, sigma_y, phi_gamma, phi_psi, grid=grid, fields=fields)
+    r = solve_exact_numerical(params, sigma_x, sigma_y, phi_gamma, phi_psi, grid=grid, fields=fields, Vr=Vr)
     return replace(r, notes=notes) if notes else r
 
 
 # ---------------------------------------------------------------------------------------------
 # transient (numerical route with limited friction; (5.22)-(5.26) in vanishing sliding)
 @njit(cache=True, nogil=True)
-def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp, kx, ky, mu,
-                      tol, a, b, rect, qstar, px, py, qlim, w, store, ux_o, uy_o, vs_o, ex_o, sig_o,
+def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp, kx, ky, fk,
+                      fw, tol, a, b, rect, pk, pw, px, py, qlim, w, store, ux_o, uy_o, vs_o, ex_o, sig_o,
                       out):  # fmt: skip
     """For each output distance S and node: trace the bristle back through the time-varying
     velocity field (2.12) (piecewise-constant ϕγ over steps of length H of the sampled program)
@@ -823,14 +835,15 @@ def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg,
             zx = 0.0
             zy = 0.0
             if not entered and init_mode == 1:
-                q0 = _qz(cx, cy, a, b, rect, qstar)
+                q0 = qz_at(pk, pw, cx, cy, a, b, rect)
                 zx, zy, _, _, _, _ = _steady_point(
-                    cx, cy, i_sx, i_sy, i_pg, i_pp, kx, ky, mu, tol, a, b, rect, qstar, q0, H
+                    cx, cy, i_sx, i_sy, i_pg, i_pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, q0, H
                 )
             # --- forwards from sc to S
             X, Y = cx, cy
             vs = 0.0
             e = -1.0
+            slid = False
             while S - sc > 1e-15:
                 k = int(math.floor(sc / H + 1e-9))
                 if k > K - 1:
@@ -859,8 +872,8 @@ def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg,
                 rx = c * tx - s * ty + 0.5 * hs * (sx1 - ph * Yn)
                 ry = s * tx + c * ty + 0.5 * hs * (sy1 + ph * Xn)
                 last = S - nxt <= 1e-15
-                lim = mu * (qlim[i] if last else _qz(Xn, Yn, a, b, rect, qstar))
-                zx, zy, e = _friction(rx, ry, lim, kx, ky, mu, tol)
+                q = qlim[i] if last else qz_at(pk, pw, Xn, Yn, a, b, rect)
+                zx, zy, e, slid = _friction(fk, fw, rx, ry, q, kx, ky, hs, tol, slid)
                 vs = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs
                 X, Y = Xn, Yn
                 sc = nxt
@@ -996,6 +1009,7 @@ def solve_exact_transient(
     n_eta: int = 24,
     initial: Any = "undeformed",
     fields: bool = True,
+    Vr: float | None = None,
 ) -> ExactTransientResult:
     """Transient of the exact theory for slips given against s (linear between ``s_knots``, m;
     held after the last knot), from the undeformed tyre or, with ``initial = ("steady", (σx, σy,
@@ -1061,8 +1075,8 @@ def solve_exact_transient(
         ux = uy = vs = ex = sig = np.empty((1, 1))
     _transient_kernel(
         s_out, H, prog[0], prog[1], prog[2], prog[3], init_mode, *init, float(params.kx), float(params.ky),
-        float(params.mu), adhesion_tolerance(params), float(params.a), float(params.b),
-        params.shape == "rectangular", float(params.qz_star), px, py, qlim, w, bool(fields),
+        *friction_face(params, Vr), adhesion_tolerance(params), float(params.a), float(params.b),
+        params.shape == "rectangular", *pressure_face(params), px, py, qlim, w, bool(fields),
         ux, uy, vs, ex, sig, out,
     )  # fmt: skip
     area = float(w.sum())

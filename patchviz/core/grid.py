@@ -4,8 +4,9 @@ Rows sit at the midpoints of n_eta equal strips of the width 2b (midpoint rule i
 carries n_xi equal cells from the leading edge ξ = 0 to the trailing edge ξT(η), so n_xi + 1
 nodes. The thin-tyre line model has a single row at η = 0 of width 2b.
 
-``qz`` is the parabola (3.9) at the nodes. ``qz_march``, which the numerical solver uses as its
-friction bound, is that parabola scaled on each row so that the row's discrete load (the
+``qz`` is the tyre's pressure law (the parabola (3.9) by default) at the nodes. ``qz_march``,
+which the numerical solver uses as its friction bound, is that pressure scaled on each row so
+that the row's discrete load (the
 trapezoid rule times the strip width) equals the exact load of its strip: the discrete pressure
 then sums to Fz exactly, so full sliding gives |Ft| = μFz to round-off and |Ft| <= μFz holds
 on every grid. The scale differs from 1 by O(h²).
@@ -63,23 +64,11 @@ def validate_grid(n_xi: int, n_eta: int) -> tuple[int, int]:
     return int(n_xi), int(n_eta)
 
 
-def _ellipse_cube_primitive(u: np.ndarray) -> np.ndarray:
-    """∫ (1 − u²)^{3/2} du = [u(5 − 2u²)√(1 − u²) + 3 arcsin u] / 8."""
-    u = np.clip(u, -1.0, 1.0)
-    return (u * (5.0 - 2.0 * u * u) * np.sqrt(1.0 - u * u) + 3.0 * np.arcsin(u)) / 8.0
-
-
 def strip_loads(params: TyreParams, eta: np.ndarray, width: np.ndarray) -> np.ndarray:
-    """Exact load (N) of each strip [η − w/2, η + w/2] under the pressure (3.9).
-
-    Per unit width a row carries (qz*/a²) ξT³/6; on the ellipse ξT = 2a√(1 − η²/b²).
-    """
-    if params.shape == "rectangular":
-        return params.qz_star / params.a**2 * (2.0 * params.a) ** 3 / 6.0 * width
-    lo = (eta - 0.5 * width) / params.b
-    hi = (eta + 0.5 * width) / params.b
-    prim = _ellipse_cube_primitive(hi) - _ellipse_cube_primitive(lo)
-    return params.qz_star / params.a**2 * (2.0 * params.a) ** 3 / 6.0 * params.b * prim
+    """Load (N) of each strip [η − w/2, η + w/2] under the tyre's pressure law; exact for the
+    parabola (3.9) (per unit width a row carries (qz*/a²) ξT³/6, ξT = 2a√(1 − η²/b²) on the
+    ellipse)."""
+    return pressure.strip_loads(params, eta, width)
 
 
 def make_grid(params: TyreParams, n_xi: int = 100, n_eta: int = 40) -> PatchGrid:

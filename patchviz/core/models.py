@@ -1759,6 +1759,14 @@ def simulate(
     """
     _check_choice("model_name", model_name, MODEL_NAMES)
     params = _check_params(params)
+    if not params.book_laws:
+        raise ValueError(
+            f"transient.models = {model_name!r}: the Ch. 6 models are built on the book's parabolic pressure "
+            "(3.9) with Coulomb friction (their steady characteristics and relaxation lengths come from "
+            f"(3.31)-(3.43)); the tyre has pressure law {params.pressure.name!r} and friction law "
+            f"{params.friction.name!r}; valid: tyre.pressure.law = 'parabolic' with tyre.mu, or the model "
+            "'full_contact_patch'"
+        )
     program = _check_program(program)
     dist = _check_positive("distance", distance, "m")
     if isinstance(n_out, bool) or not isinstance(n_out, (int, np.integer)) or n_out < 2:

@@ -11,8 +11,10 @@ C' = diag(Cx, Cy) (2.8); ``Cx = Cy = None`` is a rigid carcass.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 from typing import Any
+
+from .laws import Coulomb, FrictionLaw, Parabolic, PressureLaw
 
 SHAPES = ("rectangular", "elliptical")
 
@@ -55,6 +57,11 @@ class TyreParams:
     Rr : rolling radius, m (1.3).  eps_gamma : camber reduction factor in [0, 1) (1.6b).
     thin : the thin-tyre line model of Sects. 3.4-3.5 (b << a): a single row at eta = 0 of
         width 2b carrying the rectangle's pressure (3.22); the lever y in Mz is dropped.
+    pressure : the vertical pressure law (:mod:`patchviz.core.laws.pressure`); None: the
+        book's parabola (3.9)/(3.22).
+    friction_law : the friction law (:mod:`patchviz.core.laws.friction`); None: Coulomb with
+        ``mu`` (a Coulomb law given here is stored as its ``mu``). With another law ``mu`` is
+        derived: its static coefficient μs (the adhesion limit). :attr:`friction` is the law.
     """
 
     shape: str
@@ -69,8 +76,22 @@ class TyreParams:
     Rr: float = 0.3
     eps_gamma: float = 0.0
     thin: bool = False
+    pressure: PressureLaw | None = None
+    friction_law: FrictionLaw | None = None
 
     def __post_init__(self) -> None:
+        if self.pressure is None:
+            object.__setattr__(self, "pressure", PARABOLIC)
+        elif not isinstance(self.pressure, PressureLaw):
+            raise ValueError(f"pressure = {self.pressure!r} is not a pressure law; valid: a PressureLaw")
+        law = self.friction_law
+        if law is not None and not isinstance(law, FrictionLaw):
+            raise ValueError(f"friction = {law!r} is not a friction law; valid: a FrictionLaw")
+        if isinstance(law, Coulomb):
+            object.__setattr__(self, "mu", law.mu)
+            object.__setattr__(self, "friction_law", None)
+        elif law is not None:
+            object.__setattr__(self, "mu", law.mu_static)
         if self.shape not in SHAPES:
             raise ValueError(f"shape = {self.shape!r} is not valid; valid values: {', '.join(SHAPES)}")
         for name in ("a", "b", "Fz", "kx", "ky", "Rr"):
@@ -103,7 +124,7 @@ class TyreParams:
         a: float = 0.075,
         b: float = 0.05,
         Fz: float = 3000.0,
-        mu: float = 1.0,
+        mu: float | None = None,
         k: float | None = None,
         kx: float | None = None,
         ky: float | None = None,
@@ -113,8 +134,12 @@ class TyreParams:
         Rr: float = 0.3,
         eps_gamma: float = 0.0,
         thin: bool = False,
+        pressure: PressureLaw | None = None,
+        friction: FrictionLaw | None = None,
     ) -> TyreParams:
-        """Build from exactly one of ``k``, ``(kx, ky)`` or ``C_sigma`` (N).
+        """Build from exactly one of ``k``, ``(kx, ky)`` or ``C_sigma`` (N). ``pressure`` and
+        ``friction`` are laws (None: parabola, Coulomb with ``mu``); give ``mu`` or a friction
+        law other than Coulomb's, not both.
 
         ``C_sigma`` is converted to an isotropic k with (3.15) (rectangle, Cσ = 4ka²b) or
         (3.16) (ellipse, Cσ = (8/3)ka²b).
@@ -137,6 +162,8 @@ class TyreParams:
                 raise ValueError(
                     f"anisotropic tread: give both kx and ky (> 0, N/m^3); got kx={kx!r}, ky={ky!r}"
                 )
+        if mu is None:
+            mu = 1.0 if friction is None else friction.mu_static
         return cls(
             shape=shape,
             a=a,
@@ -150,16 +177,55 @@ class TyreParams:
             Rr=Rr,
             eps_gamma=eps_gamma,
             thin=thin,
+            pressure=pressure,
+            friction_law=friction,
         )
 
     def replace(self, **changes: Any) -> TyreParams:
-        """A copy with some fields changed (validated again)."""
-        d = asdict(self)
+        """A copy with some fields changed (validated again). Changing ``mu`` alone keeps a Coulomb
+        law (rebuilt with the new μ); changing ``friction`` alone sets ``mu`` from it."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        changes = dict(changes)
+        if "friction" in changes:
+            changes["friction_law"] = changes.pop("friction")
+        if "mu" in changes and "friction_law" not in changes and self.friction_law is not None:
+            raise ValueError(
+                f"tyre.mu = {changes['mu']!r}: the friction law is {self.friction.name!r}; valid: change "
+                "its parameters (tyre.friction) or set a Coulomb law"
+            )
         d.update(changes)
+        if d["friction_law"] is None and "mu" not in changes and "friction_law" in changes:
+            d["mu"] = self.mu if self.friction_law is None else 1.0
         return TyreParams(**d)
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "friction_law"}
+        d["pressure"] = self.pressure.to_dict()
+        d["friction"] = self.friction.to_dict()
+        return d
+
+    @property
+    def friction(self) -> FrictionLaw:
+        """The friction law: ``friction_law``, or Coulomb with ``mu`` (the shorthand)."""
+        law = self.friction_law
+        return Coulomb(self.mu) if law is None else law
+
+    # ------------------------------------------------------------------ laws
+    @property
+    def book_laws(self) -> bool:
+        """The book's parabolic pressure and Coulomb friction."""
+        return self.pressure.name == "parabolic" and self.friction.name == "coulomb"
+
+    @property
+    def qz_peak(self) -> float:
+        """Largest pressure of the law on the patch, Pa (qz* for the parabola)."""
+        return self.pressure.peak(self)
+
+    @property
+    def My(self) -> float:
+        """Rolling-resistance moment My = Fz·x_p (N·m) of the pressure's centre of pressure x_p
+        (> 0 when it lies ahead of O, x forward); 0 for the symmetric laws."""
+        return self.Fz * self.pressure.centre_of_pressure(self)
 
     # ------------------------------------------------------------------ derived quantities
     @property
@@ -278,6 +344,9 @@ class TyreParams:
         }
 
 
+PARABOLIC = Parabolic()
+
+
 def area_factor(shape: str, thin: bool = False) -> float:
     """Cσ / (k a² b): 4 for the rectangle (3.15), 8/3 for the ellipse (3.16)."""
     if shape == "rectangular" or thin:
@@ -300,6 +369,10 @@ def table_6_1(shape: str = "rectangular", **changes: Any) -> TyreParams:
         # same σcr = 2μqz*/(ka) = 0.3 with the ellipse's qz* = 2Fz/(πab)
         k = 2.0 * mu * (2.0 * Fz / (math.pi * a * b)) / (0.3 * a)
     kw: dict[str, Any] = dict(shape=shape, a=a, b=b, Fz=Fz, mu=mu, k=k)
+    if changes.get("friction") is not None and "mu" not in changes:
+        kw.pop("mu")
+    if "friction_law" in changes:
+        changes["friction"] = changes.pop("friction_law")
     if compliant:
         kw.update(Cx=6.0e5, Cy=2.4e5)
     kw.update(changes)

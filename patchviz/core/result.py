@@ -94,6 +94,7 @@ class SteadyResult:
     domains: np.ndarray | None = None  # exact theory: node domain 1, 2, 3 (P1, P2, P3 of (5.31))
     travel: np.ndarray | None = None  # exact theory: Σ, distance travelled since entry (5.17a), m
     notes: tuple[str, ...] = ()  # what the solver had to decide (e.g. a closed form not applicable)
+    My: float = 0.0  # rolling-resistance moment Fz·x_p of the pressure's centre of pressure, N·m
 
     @property
     def Ft(self) -> np.ndarray:
@@ -150,6 +151,10 @@ class SteadyResult:
         }
         if self.notes:
             d["notes"] = list(self.notes)
+        if self.My:
+            d["My"] = float(self.My)
+        if not p.book_laws:
+            d["laws"] = {"pressure": p.pressure.to_dict(), "friction": p.friction.to_dict()}
         if self.phi_gamma is not None and self.phi_psi is not None:
             d["phi_gamma"] = conv(self.phi_gamma)
             d["phi_psi"] = conv(self.phi_psi)

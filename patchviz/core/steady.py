@@ -27,6 +27,8 @@ import math
 import numpy as np
 
 from .grid import PatchGrid, make_grid
+from .laws import DEFAULT_VR
+from .laws.friction.compiled import aniso_return_lambda, return_map  # noqa: F401 (re-exported)
 from .params import TyreParams
 from .result import (
     Edge,
@@ -45,42 +47,26 @@ except ImportError as exc:  # pragma: no cover
 EQUATIONS = ("2.2a", "2.2b", "2.3", "2.5", "2.24a", "2.24b", "3.10", "3.11", "3.12", "3.19")
 
 
-@njit(cache=True, nogil=True)
-def aniso_return_lambda(tx, ty, kx, ky, lim):  # pragma: no cover
-    """λ >= 0 with |K (I + λK)⁻¹ u_trial| = μqz: the exact return mapping (2.2b)/(2.3) for an
-    anisotropic tread K = diag(kx, ky). Newton on F(λ) = 1/|K u(λ)| − 1/(μqz), which is linear
-    in λ for an isotropic tread and nearly so otherwise. Shared by the steady and transient
-    kernels."""
-    lam = 0.0
-    for _ in range(60):
-        dx = 1.0 + lam * kx
-        dy = 1.0 + lam * ky
-        gx = kx * tx / dx
-        gy = ky * ty / dy
-        r = math.sqrt(gx * gx + gy * gy)
-        dr = -(gx * gx * kx / dx + gy * gy * ky / dy) / r
-        step = (1.0 / r - 1.0 / lim) / (-dr / (r * r))
-        lam -= step
-        if abs(step) <= 1e-14 * abs(lam):
-            break
-    return lam
-
-
 @njit(cache=True, fastmath=False, nogil=True)
 def _march(
-    sx, sy, ph, kx, ky, mu, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out, row_o
+    sx, sy, ph, kx, ky, fkind, fp, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out, row_o
 ):  # pragma: no cover
-    """Kernel: sx, sy, ph (B,); xL, eta, h, width (R,); qz (R, N+1); out (B, 4) = Fx, Fy, Mz, A_adh;
+    """Kernel: sx, sy, ph (B,); xL, eta, h, width (R,); qz (R, N+1) the node pressure (the bound of
+    the friction law); (fkind, fp) the friction law's compiled face
+    (:func:`patchviz.core.laws.friction.compiled.return_map`); out (B, 4) = Fx, Fy, Mz, A_adh;
     row_o (B, R) = adhesion length of each row (m).
 
     When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o (B, R, N+1) (ex = trial excess
-    |K u_trial| − μqz − tol, <= 0 in adhesion; ``tol`` absorbs round-off where qz = 0).
+    |K u_trial| − (limit of adhesion) − tol, <= 0 in adhesion; ``tol`` absorbs round-off where
+    qz = 0).
     """
     nb = sx.shape[0]
     nr = qz.shape[0]
     nn = qz.shape[1]
-    iso = kx == ky
+    coulomb = fkind == 0
+    mu = fp[0]
     unlimited = math.isinf(mu)  # vanishing sliding (3.11): never sliding
+    iso = kx == ky
     for b in range(nb):
         fx = 0.0
         fy = 0.0
@@ -107,23 +93,25 @@ def _march(
             rfy = 0.0
             rmz = 0.0
             radh = 0.0
+            sl = False
             for i in range(1, nn):
                 xim = (i - 0.5) * hj
                 px = ux
                 py = uy
                 tx = ux + dux
                 ty = uy + syb * hj + phb * hj * (xl - xim)  # (3.11) y-component
-                qtx = kx * tx
-                qty = ky * ty
-                qn = math.sqrt(qtx * qtx + qty * qty)
-                lim = math.inf if unlimited else mu * qz[j, i]
-                e = qn - lim - tol
-                if e <= 0.0:  # adhesion (2.2a)
-                    ux = tx
-                    uy = ty
-                    vs = 0.0
-                else:  # sliding (2.2b), exact return mapping
-                    if iso:
+                # adhesion (2.2a) or sliding (2.2b) by the friction law's exact return mapping
+                if coulomb:  # the COULOMB kind of return_map, inline in the hot loop
+                    qtx = kx * tx
+                    qty = ky * ty
+                    qn = math.sqrt(qtx * qtx + qty * qty)
+                    lim = math.inf if unlimited else mu * qz[j, i]
+                    e = qn - lim - tol
+                    sl = e > 0.0
+                    if not sl:
+                        ux = tx
+                        uy = ty
+                    elif iso:
                         f = lim / qn
                         ux = tx * f
                         uy = ty * f
@@ -134,7 +122,11 @@ def _march(
                         lam = aniso_return_lambda(tx, ty, kx, ky, lim)
                         ux = tx / (1.0 + lam * kx)
                         uy = ty / (1.0 + lam * ky)
-                    vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj  # |v̄s|, (3.10)
+                else:
+                    ux, uy, e, sl, _, _, _, _ = return_map(
+                        fkind, fp, tx, ty, qz[j, i], kx, ky, hj, tol, sl, False
+                    )
+                vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj if sl else 0.0  # |v̄s|, (3.10)
                 # cell quadrature: trapezoid, split at the sliding edge (2.22) when one lies in
                 # the cell (the integrand has a kink there); adhesion share by linear
                 # interpolation of the excess
@@ -184,12 +176,31 @@ def _march(
 
 
 def adhesion_tolerance(params: TyreParams) -> float:
-    """Stress tolerance (Pa) of the adhesion test |K u_trial| <= μqz: 1e-10 μqz* (0 for μ = ∞).
+    """Stress tolerance (Pa) of the adhesion test |K u_trial| <= μs qz: 1e-10 μs qz_peak (qz* for
+    the parabola; 0 for μ = ∞).
 
     Without it round-off makes the bristle at the trailing edge (qz = 0, u = 0 exactly in
     theory) count as sliding.
     """
-    return 0.0 if math.isinf(params.mu) else 1e-10 * params.mu * params.qz_star
+    mu = params.friction.mu_static
+    return 0.0 if math.isinf(mu) else 1e-10 * mu * params.qz_peak
+
+
+def friction_face(params: TyreParams, Vr: float | None = None) -> tuple[int, np.ndarray]:
+    """(kind, p) of the tyre's friction law for the compiled kernels; ``Vr`` (m/s, > 0) is the
+    rolling speed a speed-dependent law needs (default :data:`patchviz.core.laws.DEFAULT_VR`)."""
+    law = params.friction
+    v = DEFAULT_VR if Vr is None else float(Vr)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"slip.Vr = {Vr!r} m/s is out of range; valid range: > 0 and finite (m/s)")
+    if law.SPEED and not law.is_coulomb and not params.isotropic:
+        raise ValueError(
+            f"tyre.friction.law = {law.name!r} with kx = {params.kx:g} != ky = {params.ky:g}: the "
+            "speed-dependent "
+            "return mapping is implemented for an isotropic tread; valid: kx = ky (or tyre.k)"
+        )
+    kind, p = law.compiled(v)
+    return int(kind), np.ascontiguousarray(p, dtype=float)
 
 
 def _as_batch(*vals: object) -> tuple[tuple[int, ...], list[np.ndarray]]:
@@ -210,8 +221,10 @@ def march(
     phi: object,
     grid: PatchGrid,
     store: bool = False,
+    Vr: float | None = None,
 ) -> dict[str, np.ndarray]:
-    """Run the compiled march; returns raw arrays (forces (B,), and node fields when ``store``)."""
+    """Run the compiled march; returns raw arrays (forces (B,), and node fields when ``store``).
+    ``Vr`` (m/s): rolling speed, read by speed-dependent friction laws only."""
     shape, (sx, sy, ph) = _as_batch(sigma_x, sigma_y, phi)
     nb = sx.size
     out = np.zeros((nb, 4))
@@ -221,8 +234,9 @@ def march(
         ux, uy, vs, ex = (np.empty(fshape) for _ in range(4))
     else:
         ux = uy = vs = ex = np.empty((1, 1, 1))
+    fkind, fp = friction_face(params, Vr)
     _march(
-        sx, sy, ph, float(params.kx), float(params.ky), float(params.mu), adhesion_tolerance(params),
+        sx, sy, ph, float(params.kx), float(params.ky), fkind, fp, adhesion_tolerance(params),
         np.ascontiguousarray(grid.xL), np.ascontiguousarray(grid.eta), np.ascontiguousarray(grid.h),
         np.ascontiguousarray(grid.width), np.ascontiguousarray(grid.qz_march), store,
         ux, uy, vs, ex, out, rows,
@@ -251,6 +265,7 @@ def solve_numerical(
     n_eta: int = 40,
     fields: bool | None = None,
     richardson: bool = False,
+    Vr: float | None = None,
 ) -> SteadyResult:
     """Solve the steady state numerically for scalar or array slips (σx, σy, ϕ).
 
@@ -258,6 +273,7 @@ def solve_numerical(
     point) stores the node fields and edges. ``richardson`` combines the grid with one of half
     the cells per row, F = 2F_h − F_2h, which removes the first-order error of the return mapping
     when the sliding direction rotates (combined slip with spin); it affects forces only.
+    ``Vr`` (m/s) is the rolling speed (speed-dependent friction laws only).
     Returns a :class:`SteadyResult` with method "numerical".
     """
     if grid is None:
@@ -265,11 +281,11 @@ def solve_numerical(
     shape = np.broadcast(np.asarray(sigma_x), np.asarray(sigma_y), np.asarray(phi)).shape
     if fields is None:
         fields = shape == ()
-    r = march(params, sigma_x, sigma_y, phi, grid, store=fields)
+    r = march(params, sigma_x, sigma_y, phi, grid, store=fields, Vr=Vr)
     Fx, Fy, Mz = r["Fx"], r["Fy"], r["Mz"]
     if richardson:
         coarse = make_grid(params, max(2, grid.n_xi // 2), grid.n_eta)
-        rc = march(params, sigma_x, sigma_y, phi, coarse, store=False)
+        rc = march(params, sigma_x, sigma_y, phi, coarse, store=False, Vr=Vr)
         ratio = grid.n_xi / coarse.n_xi
         Fx, Fy, Mz = (
             (ratio * f - fc) / (ratio - 1.0) for f, fc in ((Fx, rc["Fx"]), (Fy, rc["Fy"]), (Mz, rc["Mz"]))

@@ -75,7 +75,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
@@ -83,9 +83,10 @@ import numpy as np
 
 from . import pressure
 from .grid import PatchGrid, make_grid, strip_loads, validate_grid
+from .laws.friction.compiled import aniso_return_lambda, return_map
 from .params import TyreParams, check_finite
 from .result import Edge, Fields, outline_edges
-from .steady import adhesion_tolerance, aniso_return_lambda, march
+from .steady import adhesion_tolerance, friction_face, march
 
 try:
     from numba import njit
@@ -451,7 +452,7 @@ class TransientGrid:
 
 
 def _params_key(params: TyreParams) -> tuple:
-    return (params.shape, params.a, params.b, params.Fz, params.thin)
+    return (params.shape, params.a, params.b, params.Fz, params.thin, params.pressure)
 
 
 def make_transient_grid(params: TyreParams, n_xi: int = 100, n_eta: int = 40) -> TransientGrid:
@@ -530,10 +531,14 @@ def _resolve_grid(params: TyreParams, grid: Any, n_xi: int, n_eta: int) -> Trans
 # ============================================================================ compiled kernel
 @njit(cache=True, nogil=True)
 def _pass(
-    sx_, sy_, dx_, dy_, kx, ky, mu, tol, h, xL, eta, width, xi, nfull, dl, qz,
-    ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, res,
+    sx_, sy_, dx_, dy_, ss_, ds_, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz,
+    ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, st_o, res,
 ):  # fmt: skip  # pragma: no cover
     """One step of length h: node i of dst at s + h from node i − 1 of src at s (exact transport).
+
+    (fkind, fp) is the friction law's compiled face (:func:`return_map`); ss_, ds_ the sliding
+    state (1: slid at its last step) of the bristles of src and dst (laws with memory); with
+    slot >= 0 and st_o of more than one slot, the new state goes to st_o[slot].
 
     ix, iy, j0, j1: ∫σx, ∫σy, ∫ϕ, ∫ϕ(s′ − s) over the step; (ex, ey) = δ(s + h) − δ(s) (m), so
     that ∫σ′ ds = ∫σ ds − (ex, ey) (1.13). res = Fx, Fy, Mz, adhesion area, and, if ``jac``,
@@ -543,7 +548,10 @@ def _pass(
     nr = qz.shape[0]
     nn = qz.shape[1]
     iso = kx == ky
-    unlimited = math.isinf(mu)
+    coulomb = fkind == 0
+    mu = fp[0]
+    unlimited = coulomb and math.isinf(mu)
+    keep = st_o.shape[2] == nn  # a state array (not the (1, 1, 1) placeholder)
     fx = 0.0
     fy = 0.0
     mz = 0.0
@@ -563,6 +571,7 @@ def _pass(
         dst_last = m + 1 if d > 0.0 else m
         dx_[j, 0] = 0.0  # BC (2.18)/(4.3): new bristles enter undeformed
         dy_[j, 0] = 0.0
+        ds_[j, 0] = 0.0
         if slot >= 0:
             ux_o[slot, j, 0] = 0.0
             uy_o[slot, j, 0] = 0.0
@@ -621,6 +630,17 @@ def _pass(
             qn = math.sqrt(qtx * qtx + qty * qty)
             lim = math.inf if unlimited else mu * qz[j, i]
             e = qn - lim - tol
+            slg = False
+            r_xx = 1.0
+            r_xy = 0.0
+            r_yx = 0.0
+            r_yy = 1.0
+            if not coulomb:
+                slp = ss_[j, i - 1] > 0.0 if i <= m else ss_[j, m] > 0.0
+                ux, uy, e, slg, r_xx, r_xy, r_yx, r_yy = return_map(
+                    fkind, fp, tx, ty, qz[j, i], kx, ky, hc, tol, slp, jac
+                )
+                ds_[j, i] = 1.0 if slg else 0.0
             t_xx = 1.0
             t_xy = 0.0
             t_yx = 0.0
@@ -631,7 +651,16 @@ def _pass(
             d_qyy = 0.0
             d_ex = 0.0
             d_ey = 0.0
-            if e <= 0.0:  # adhesion (2.2a)
+            if not coulomb:  # the friction law's return mapping (above)
+                if slg:
+                    t_xx = r_xx
+                    t_xy = r_xy
+                    t_yx = r_yx
+                    t_yy = r_yy
+                    vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hc
+                else:
+                    vs = 0.0
+            elif e <= 0.0:  # adhesion (2.2a)
                 ux = tx
                 uy = ty
                 vs = 0.0
@@ -753,16 +782,24 @@ def _pass(
             if slot >= 0:
                 ux_o[slot, j, i] = ux
                 uy_o[slot, j, i] = uy
+                if keep:
+                    st_o[slot, j, i] = ds_[j, i]
                 if full:
                     vs_o[slot, j, i] = vs
                     ex_o[slot, j, i] = e
         if slot >= 0:
+            if keep:
+                st_o[slot, j, 0] = 0.0
             for i in range(dst_last + 1, nn):  # padding: copies of the trailing node
+                if keep:
+                    st_o[slot, j, i] = st_o[slot, j, dst_last]
                 ux_o[slot, j, i] = ux_o[slot, j, dst_last]
                 uy_o[slot, j, i] = uy_o[slot, j, dst_last]
                 if full:
                     vs_o[slot, j, i] = vs_o[slot, j, dst_last]
                     ex_o[slot, j, i] = ex_o[slot, j, dst_last]
+        for i in range(dst_last + 1, nn):
+            ds_[j, i] = ds_[j, dst_last]
         w = width[j]
         fx += rfx * w
         fy += rfy * w
@@ -784,8 +821,8 @@ def _pass(
 
 @njit(cache=True, nogil=True)
 def _run(
-    u0x, u0y, kx, ky, mu, tol, h, xL, eta, width, xi, nfull, dl, qz, IX, IY, J0, J1,
-    compliant, sxc, syc, d0x, d0y, slots, ux_o, uy_o, out, iters, maxit,
+    u0x, u0y, s0, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz, IX, IY, J0, J1,
+    compliant, sxc, syc, d0x, d0y, slots, ux_o, uy_o, st_o, out, iters, maxit,
 ):  # fmt: skip  # pragma: no cover
     """March all steps. out[k] = Fx, Fy, Mz, adhesion area, δx, δy at s_k (k >= 1); iters[k] =
     Newton passes of step k. Compliant carcass (4.45)-(4.49): solve δ = S Ft(δ) each step.
@@ -796,6 +833,8 @@ def _run(
     ay = u0y.copy()
     bx = np.empty_like(ax)
     by = np.empty_like(ay)
+    sa = s0.copy()
+    sb = np.empty_like(sa)
     res = np.zeros(8)
     n = IX.shape[0]
     dx = d0x
@@ -807,8 +846,8 @@ def _run(
     for k in range(n):
         slot = slots[k + 1]
         if not compliant:
-            _pass(ax, ay, bx, by, kx, ky, mu, tol, h, xL, eta, width, xi, nfull, dl, qz,
-                  IX[k], IY[k], J0[k], J1[k], 0.0, 0.0, False, slot, False, ux_o, uy_o, dm, dm,
+            _pass(ax, ay, bx, by, sa, sb, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz,
+                  IX[k], IY[k], J0[k], J1[k], 0.0, 0.0, False, slot, False, ux_o, uy_o, dm, dm, st_o,
                   res)  # fmt: skip
             iters[k + 1] = 1
             Dx = 0.0
@@ -832,9 +871,9 @@ def _run(
             syp = 0.0
             it = 0
             while True:
-                _pass(ax, ay, bx, by, kx, ky, mu, tol, h, xL, eta, width, xi, nfull, dl, qz,
+                _pass(ax, ay, bx, by, sa, sb, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz,
                       IX[k], IY[k], J0[k], J1[k], Dx - dx, Dy - dy, True, slot, False, ux_o, uy_o, dm, dm,
-                      res)  # fmt: skip
+                      st_o, res)  # fmt: skip
                 it += 1
                 # residual of (2.9): R = δ − S Ft(δ); Jacobian I − S dFt/dδ
                 rx = Dx - sxc * res[0]
@@ -882,8 +921,12 @@ def _run(
         ay = by
         bx = tx_
         by = ty_
+        ts_ = sa
+        sa = sb
+        sb = ts_
     u0x[:, :] = ax
     u0y[:, :] = ay
+    s0[:, :] = sa
 
 
 # ============================================================================ initial conditions
@@ -949,25 +992,36 @@ def _const_integrals(h: float, sx: float, sy: float, ph: float) -> tuple[float, 
     return sx * h, sy * h, ph * h, 0.5 * ph * h * h
 
 
+_NO_STATE = np.zeros((1, 1, 1))
+
+
 def _steady_state(
-    params: TyreParams, grid: TransientGrid, sx: float, sy: float, ph: float
+    params: TyreParams, grid: TransientGrid, sx: float, sy: float, ph: float, Vr: float | None = None
 ) -> tuple[np.ndarray, ...]:
-    """(ux, uy, vs, excess) (K = 1 slot arrays squeezed) and res (Fx, Fy, Mz, adhesion area)."""
-    r = march(params, sx, sy, ph, grid.steady_view(), store=True)
+    """(ux, uy, vs, excess) (K = 1 slot arrays squeezed), res (Fx, Fy, Mz, adhesion area) and the
+    sliding state of the nodes."""
+    r = march(params, sx, sy, ph, grid.steady_view(), store=True, Vr=Vr)
     ux = np.ascontiguousarray(r["ux"], dtype=float)
     uy = np.ascontiguousarray(r["uy"], dtype=float)
     bx, by = np.empty_like(ux), np.empty_like(uy)
     res = np.zeros(8)
     o = [np.empty((1,) + grid.shape) for _ in range(4)]
-    _pass(ux, uy, bx, by, float(params.kx), float(params.ky), float(params.mu), adhesion_tolerance(params),
-          grid.h, grid.xL, grid.eta, grid.width, grid.xi, grid.n_full, grid.partial, grid.qz_march,
-          *_const_integrals(grid.h, sx, sy, ph), 0.0, 0.0, False, 0, True, o[0], o[1], o[2], o[3],
-          res)  # fmt: skip
-    return o[0][0], o[1][0], o[2][0], o[3][0], res[:4].copy()
+    st = (np.asarray(r["excess"]) > 0.0).astype(float)
+    sb = np.empty_like(st)
+    _pass(ux, uy, bx, by, st, sb, float(params.kx), float(params.ky), *friction_face(params, Vr),
+          adhesion_tolerance(params), grid.h, grid.xL, grid.eta, grid.width, grid.xi, grid.n_full,
+          grid.partial, grid.qz_march, *_const_integrals(grid.h, sx, sy, ph), 0.0, 0.0, False, 0, True,
+          o[0], o[1], o[2], o[3], _NO_STATE, res)  # fmt: skip
+    return o[0][0], o[1][0], o[2][0], o[3][0], res[:4].copy(), sb
 
 
 def steady_field(
-    params: TyreParams, grid: TransientGrid, sigma_x: float, sigma_y: float, phi: float
+    params: TyreParams,
+    grid: TransientGrid,
+    sigma_x: float,
+    sigma_y: float,
+    phi: float,
+    Vr: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Steady-state field (ux, uy) (m) of constant slips on the transient grid, and its
     (Fx, Fy, Mz) (N, N·m).
@@ -978,7 +1032,7 @@ def steady_field(
     forces with the transient quadrature (the field is unchanged by it: it is steady).
     """
     sx, sy, ph = (_finite(n, v) for n, v in (("sigma_x", sigma_x), ("sigma_y", sigma_y), ("phi", phi)))
-    ux, uy, _, _, res = _steady_state(params, grid, sx, sy, ph)
+    ux, uy, _, _, res, _ = _steady_state(params, grid, sx, sy, ph, Vr)
     return ux, uy, res[:3].copy()
 
 
@@ -1113,6 +1167,13 @@ class TransientResult:
     initial_vs: np.ndarray
     initial_excess: np.ndarray
     equations: tuple[str, ...] = EQUATIONS
+    field_state: np.ndarray = field(default_factory=lambda: np.empty((0, 1, 1)))
+    Vr: float | None = None
+
+    @property
+    def t(self) -> np.ndarray | None:
+        """Time t = s/Vr (s) of the steps when the rolling speed Vr (m/s) is given, else None."""
+        return None if self.Vr is None else self.s / self.Vr
 
     # ------------------------------------------------------------------ stored fields
     def _rows(self) -> np.ndarray:
@@ -1150,9 +1211,11 @@ class TransientResult:
         d = self.delta[step] - self.delta[step - 1]
         ex, ey = (float(d[0]), float(d[1])) if self.compliant else (0.0, 0.0)
         ix, iy, j0, j1 = (float(v) for v in self.step_inputs[step - 1])
-        _pass(self.field_ux[src], self.field_uy[src], bx, by, float(p.kx), float(p.ky), float(p.mu),
-              adhesion_tolerance(p), g.h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march,
-              ix, iy, j0, j1, ex, ey, False, 0, True, o[0], o[1], o[2], o[3], np.zeros(8))  # fmt: skip
+        st = self.field_state[src] if self.field_state.shape[0] else np.zeros(g.shape)
+        _pass(self.field_ux[src], self.field_uy[src], bx, by, st, np.empty(g.shape), float(p.kx), float(p.ky),
+              *friction_face(p, self.Vr), adhesion_tolerance(p), g.h, g.xL, g.eta, g.width, g.xi, g.n_full,
+              g.partial, g.qz_march, ix, iy, j0, j1, ex, ey, False, 0, True, o[0], o[1], o[2], o[3],
+              _NO_STATE, np.zeros(8))  # fmt: skip
         return ux, uy, o[2][0], o[3][0]
 
     @cached_property
@@ -1355,12 +1418,15 @@ def _store_slots(store: Any, n: int, s: np.ndarray, nodes: int) -> tuple[np.ndar
     return slots, steps.astype(np.int64)
 
 
-def _initial(params: TyreParams, grid: TransientGrid, initial: Any) -> dict[str, Any]:
+def _initial(
+    params: TyreParams, grid: TransientGrid, initial: Any, Vr: float | None = None
+) -> dict[str, Any]:
     """The initial condition (4.4): fields ux, uy, vs, excess at s = 0, forces (Fx, Fy, Mz),
-    adhesion area, carcass deflection δ(0) (None: S Ft(u0), equilibrium (2.9)) and a label."""
+    adhesion area, carcass deflection δ(0) (None: S Ft(u0), equilibrium (2.9)), the sliding state
+    ``st`` (1 where the bristle slides) and a label."""
     shape = grid.shape
     tol = adhesion_tolerance(params)
-    lim = np.full(shape, np.inf) if math.isinf(params.mu) else params.mu * grid.qz_march
+    lim = np.full(shape, np.inf) if math.isinf(params.mu) else params.friction.mu_static * grid.qz_march
     w = np.where(grid.valid, grid.weights, 0.0)
     bad = ValueError(
         f"initial = {initial!r} is not valid; valid: 'undeformed', ('steady', (sigma_x, sigma_y, phi)) "
@@ -1372,7 +1438,7 @@ def _initial(params: TyreParams, grid: TransientGrid, initial: Any) -> dict[str,
         z = np.zeros(shape)
         ex = np.full(shape, -np.inf) if math.isinf(params.mu) else -lim - tol
         return dict(ux=z, uy=z.copy(), vs=z.copy(), ex=ex, f=np.zeros(3), aad=float(w.sum()),
-                    delta=(0.0, 0.0), label="undeformed")  # fmt: skip
+                    delta=(0.0, 0.0), label="undeformed", st=np.zeros(shape))  # fmt: skip
     if isinstance(initial, InitialField):
         ux = np.asarray(initial.ux, dtype=float)
         uy = np.asarray(initial.uy, dtype=float)
@@ -1398,14 +1464,15 @@ def _initial(params: TyreParams, grid: TransientGrid, initial: Any) -> dict[str,
                 )
             ex = np.minimum(qn - lim - tol, 0.0)
         return dict(ux=ux, uy=uy, vs=np.zeros(shape), ex=ex, f=_trapezoid_forces(params, grid, ux, uy),
-                    aad=float((w * (ex <= 0.0)).sum()), delta=None, label="field")  # fmt: skip
+                    aad=float((w * (ex <= 0.0)).sum()), delta=None, label="field",
+                    st=np.zeros(shape))  # fmt: skip
     if isinstance(initial, (tuple, list)) and len(initial) == 2 and isinstance(initial[0], str):
         if initial[0] != "steady":
             raise bad
         sl = _triple("initial steady slips", initial[1])
-        ux, uy, vs, ex, res = _steady_state(params, grid, *sl)
+        ux, uy, vs, ex, res, st = _steady_state(params, grid, *sl, Vr=Vr)
         return dict(ux=ux, uy=uy, vs=vs, ex=ex, f=res[:3].copy(), aad=float(res[3]), delta=None,
-                    label=f"steady{sl}")  # fmt: skip
+                    label=f"steady{sl}", st=st)  # fmt: skip
     raise bad
 
 
@@ -1418,6 +1485,7 @@ def solve_transient(
     n_eta: int = 40,
     initial: Any = "undeformed",
     store: Any = "all",
+    Vr: float | None = None,
 ) -> TransientResult:
     """Transient classic brush model (Ch. 4) over a travelled distance ``distance`` (m).
 
@@ -1432,6 +1500,8 @@ def solve_transient(
         or an :class:`InitialField` (e.g. Cattaneo-like, Fig. 4.2).
     store : which steps keep their node fields: "all" (default), "none", an integer stride (every
         n-th step, plus the first and last), or a sequence of distances (m).
+    Vr : rolling speed, m/s (> 0): read by speed-dependent friction laws; when given the result
+        carries the time t = s/Vr (2.1).
 
     Returns a :class:`TransientResult` (forces in N, Mz in N·m about O, s in m).
     """
@@ -1453,7 +1523,8 @@ def solve_transient(
         )
     s = np.arange(n + 1) * h
     IX, IY, J0, J1 = program.step_integrals(s)
-    ini = _initial(params, g, initial)
+    fkind, fp = friction_face(params, Vr)
+    ini = _initial(params, g, initial, Vr)
     compliant = not params.rigid_carcass
     Sx = 1.0 / params.Cx if compliant else 0.0  # S = C′⁻¹ (2.9)
     Sy = 1.0 / params.Cy if compliant else 0.0
@@ -1477,10 +1548,15 @@ def solve_transient(
     iters = np.zeros(n + 1, dtype=np.int64)
     state_x = np.ascontiguousarray(ini["ux"], dtype=float).copy()
     state_y = np.ascontiguousarray(ini["uy"], dtype=float).copy()
+    state_s = np.ascontiguousarray(ini["st"], dtype=float).copy()
+    memory = fkind != 0
+    sts = np.zeros(fshape) if memory else _NO_STATE
+    if memory and slots[0] >= 0:
+        sts[0] = ini["st"]
     _run(
-        state_x, state_y, float(params.kx), float(params.ky), float(params.mu), adhesion_tolerance(params),
+        state_x, state_y, state_s, float(params.kx), float(params.ky), fkind, fp, adhesion_tolerance(params),
         h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march, IX, IY, J0, J1,
-        compliant, Sx, Sy, float(d0[0]), float(d0[1]), slots, uxs, uys, out, iters, 50,
+        compliant, Sx, Sy, float(d0[0]), float(d0[1]), slots, uxs, uys, sts, out, iters, 50,
     )  # fmt: skip
     area = float(np.where(g.valid, g.weights, 0.0).sum())
     sx_, sy_, ph_ = program.at(s)
@@ -1495,13 +1571,14 @@ def solve_transient(
     sig_p = sig - ddelta  # (1.13): σ′ = σ − dδ/ds
     if K2 == 0:
         uxs = uys = np.empty((0,) + g.shape)
+    field_state = sts if (memory and K2 > 0) else np.empty((0,) + g.shape)
     label = ini["label"]
     return TransientResult(
         params=params, program=program, grid=g, initial=label, s=s, Fx=out[:, 0].copy(),
         Fy=out[:, 1].copy(), Mz=out[:, 2].copy(), sigma=sig, phi=ph_, sigma_prime=sig_p, delta=delta,
         adhesion_fraction=out[:, 3] / area, newton_iterations=iters, stored_steps=steps, field_slots=slots,
         field_ux=uxs, field_uy=uys, step_inputs=np.column_stack([IX, IY, J0, J1]), initial_vs=ini["vs"],
-        initial_excess=ini["ex"],
+        initial_excess=ini["ex"], field_state=field_state, Vr=None if Vr is None else float(Vr),
     )  # fmt: skip
 
 
