@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -598,3 +599,23 @@ def test_toy_law_runs_everywhere(toy_laws, tmp_path):
     ex = api.solve(s.with_solve(theory="exact", method="numerical"))
     assert abs(float(ex.Fy) - float(r.Fy)) < 2e-2 * s.tyre.mu * s.tyre.Fz
     assert scenario_from_dict(s.to_dict()) == s
+
+
+def test_velocity_law_converges_with_the_grid():
+    p = RECT.replace(friction=Velocity(1.0, 0.6, 2.0, 1.0))
+    for sy in (0.1, 0.2, 0.5):
+        F = [
+            float(solve_numerical(p, 0.0, sy, 0.0, n_xi=n, n_eta=2, fields=False, Vr=10.0).Fy)
+            for n in (400, 1600)
+        ]
+        assert abs(F[0] - F[1]) < 2e-3 * MUFZ
+
+
+def test_readme_lists_every_law_and_parameter():
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    assert "How to add a law" in text
+    for specs in laws.list_laws().values():
+        for name, spec in specs.items():
+            assert f"`{name}`" in text, name
+            for p in spec.params:
+                assert f"`{p.name}`" in text, (name, p.name)

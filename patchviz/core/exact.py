@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from .grid import PatchGrid, make_grid
-from .laws.friction.compiled import aniso_return_lambda, return_map
+from .laws.friction.compiled import aniso_return_lambda, return_map_s, unpack
 from .laws.pressure.compiled import qz_at
 from .params import TyreParams
 from .result import (
@@ -433,7 +433,8 @@ def _friction(fk, fw, tx, ty, q, kx, ky, h, tol, sl):  # pragma: no cover
             return tx * r, ty * r, e, True
         lam = aniso_return_lambda(tx, ty, kx, ky, lim)
         return tx / (1.0 + lam * kx), ty / (1.0 + lam * ky), e, True
-    ux, uy, e, sl2, _, _, _, _ = return_map(fk, fw, tx, ty, q, kx, ky, h, tol, sl, False)
+    p0, p1, p2, p3, p4 = unpack(fw)
+    ux, uy, e, sl2, _, _, _, _ = return_map_s(fk, p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl, False)
     return ux, uy, e + tol, sl2
 
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from .grid import PatchGrid, make_grid
 from .laws import DEFAULT_VR
-from .laws.friction.compiled import aniso_return_lambda, return_map  # noqa: F401 (re-exported)
+from .laws.friction.compiled import aniso_return_lambda, return_map, return_map_s, unpack  # noqa: F401
 from .params import TyreParams
 from .result import (
     Edge,
@@ -64,7 +64,8 @@ def _march(
     nr = qz.shape[0]
     nn = qz.shape[1]
     coulomb = fkind == 0
-    mu = fp[0]
+    f0, f1, f2, f3, f4 = unpack(fp)
+    mu = f0
     unlimited = math.isinf(mu)  # vanishing sliding (3.11): never sliding
     iso = kx == ky
     for b in range(nb):
@@ -123,8 +124,8 @@ def _march(
                         ux = tx / (1.0 + lam * kx)
                         uy = ty / (1.0 + lam * ky)
                 else:
-                    ux, uy, e, sl, _, _, _, _ = return_map(
-                        fkind, fp, tx, ty, qz[j, i], kx, ky, hj, tol, sl, False
+                    ux, uy, e, sl, _, _, _, _ = return_map_s(
+                        fkind, f0, f1, f2, f3, f4, tx, ty, qz[j, i], kx, ky, hj, tol, sl, False
                     )
                 vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj if sl else 0.0  # |v̄s|, (3.10)
                 # cell quadrature: trapezoid, split at the sliding edge (2.22) when one lies in

@@ -83,7 +83,7 @@ import numpy as np
 
 from . import pressure
 from .grid import PatchGrid, make_grid, strip_loads, validate_grid
-from .laws.friction.compiled import aniso_return_lambda, return_map
+from .laws.friction.compiled import aniso_return_lambda, return_map_s, unpack
 from .params import TyreParams, check_finite
 from .result import Edge, Fields, outline_edges
 from .steady import adhesion_tolerance, friction_face, march
@@ -549,7 +549,8 @@ def _pass(
     nn = qz.shape[1]
     iso = kx == ky
     coulomb = fkind == 0
-    mu = fp[0]
+    f0, f1, f2, f3, f4 = unpack(fp)
+    mu = f0
     unlimited = coulomb and math.isinf(mu)
     keep = st_o.shape[2] == nn  # a state array (not the (1, 1, 1) placeholder)
     fx = 0.0
@@ -637,8 +638,8 @@ def _pass(
             r_yy = 1.0
             if not coulomb:
                 slp = ss_[j, i - 1] > 0.0 if i <= m else ss_[j, m] > 0.0
-                ux, uy, e, slg, r_xx, r_xy, r_yx, r_yy = return_map(
-                    fkind, fp, tx, ty, qz[j, i], kx, ky, hc, tol, slp, jac
+                ux, uy, e, slg, r_xx, r_xy, r_yx, r_yy = return_map_s(
+                    fkind, f0, f1, f2, f3, f4, tx, ty, qz[j, i], kx, ky, hc, tol, slp, jac
                 )
                 ds_[j, i] = 1.0 if slg else 0.0
             t_xx = 1.0

@@ -90,88 +90,116 @@ def _project(tx, ty, qn, lim, kx, ky, jac):  # pragma: no cover
 
 @njit(cache=True, nogil=True)
 def stribeck(p, w):  # pragma: no cover
-    """μ(w) of the VELOCITY law at the sliding speed w >= 0 (m/s)."""
-    if w <= 0.0 or p[2] == math.inf:
-        return p[0]
-    return p[1] + (p[0] - p[1]) * math.exp(-((w / p[2]) ** p[3]))
+    """μ(w) of the VELOCITY law (p = [μs, μk, v_S, δ, Vr]) at the sliding speed w >= 0 (m/s)."""
+    return _stribeck(p[0], p[1], p[2], p[3], w)[0]
 
 
 @njit(cache=True, nogil=True)
-def _stribeck_slope(p, w):  # pragma: no cover
-    if w <= 0.0 or p[2] == math.inf or p[0] == p[1]:
-        return 0.0
-    z = (w / p[2]) ** p[3]
-    return -(p[0] - p[1]) * math.exp(-z) * p[3] * z / w
+def _stribeck(mus, muk, vS, dl, w):  # pragma: no cover
+    """(μ(w), dμ/dw) of the VELOCITY law."""
+    if w <= 0.0 or vS == math.inf or mus == muk:
+        return mus if w <= 0.0 or vS == math.inf else muk, 0.0
+    z = w / vS if dl == 1.0 else (w / vS) ** dl
+    ex = (mus - muk) * math.exp(-z)
+    return muk + ex, -ex * dl * z / w
 
 
 @njit(cache=True, nogil=True)
-def _sliding_speed(p, A, c):  # pragma: no cover
-    """Largest root w > 0 of G(w) = A − c w − μ(w); −1 if there is none.
+def _sliding_speed(mus, muk, vS, dl, A, c):  # pragma: no cover
+    """(w, μ(w), μ′(w)) at the largest root w > 0 of G(w) = A − c w − μ(w); w = −1 if there is
+    none.
 
-    From w0 = A/c (u = 0, where G = −μ < 0) the map T(w) = (A − μ(w))/c, increasing in w,
-    decreases monotonically to the largest fixed point and never passes it; a Newton step on G
-    replaces it when it stays above the root (G < 0). The iterate falling to w <= 0 means there is
-    no positive root."""
-    w = A / c
-    eps = 8e-16 * (A + p[0])
+    Since μ >= μk, the root lies below w0 = (A − μk)/c (G(w0) <= 0). The map
+    T(w) = (A − μ(w))/c = w + G(w)/c is increasing, so from w0 its iterates decrease to the
+    largest fixed point without passing it. A Newton step (which goes further than T where
+    G′ < 0, and never passes the root when G is concave) replaces it; if it does pass it (G > 0),
+    the iteration falls back to the last T iterate and continues with T only. w <= 0: no root."""
+    mk = mus if vS == math.inf else muk
+    w = (A - mk) / c
+    if w <= 0.0:
+        return -1.0, 0.0, 0.0
+    eps = 8e-16 * (A + mus)
+    safe = w
+    newton = True
+    mu = mk
+    dmu = 0.0
     for _ in range(200):
-        m = (A - stribeck(p, w)) / c
-        if m <= 0.0:
-            return -1.0
-        g = A - c * m - stribeck(p, m)
-        d = -c - _stribeck_slope(p, m)
-        if g < -eps and d < 0.0:
-            nw = m - g / d
-            if 0.0 < nw < m:
-                gn = A - c * nw - stribeck(p, nw)
-                if gn <= eps:
-                    m = nw
-                    g = gn
-        done = abs(m - w) <= 1e-15 * m or abs(g) <= eps
-        w = m
-        if done:
-            return w
-    return w
+        mu, dmu = _stribeck(mus, muk, vS, dl, w)
+        g = A - c * w - mu
+        if abs(g) <= eps:
+            return w, mu, dmu
+        if g > 0.0:  # a Newton step passed the root: back to the last safe iterate
+            w = safe
+            newton = False
+            continue
+        t = w + g / c  # T(w): root <= t < w
+        if t <= 0.0:
+            return -1.0, 0.0, 0.0
+        safe = t
+        dg = -c - dmu
+        nw = w - g / dg if (newton and dg < 0.0) else t
+        if nw <= 0.0:
+            nw = t
+        if abs(nw - w) <= 1e-15 * w:
+            mu, dmu = _stribeck(mus, muk, vS, dl, nw)
+            return nw, mu, dmu
+        w = nw
+    return w, mu, dmu
 
 
 @njit(cache=True, nogil=True)
 def return_map(kind, p, tx, ty, q, kx, ky, h, tol, sl_prev, jac):  # pragma: no cover
-    """(ux, uy, excess, sliding, Txx, Txy, Tyx, Tyy) of the law (kind, p); see the module."""
+    """(ux, uy, excess, sliding, Txx, Txy, Tyx, Tyy) of the law (kind, p); see the module.
+    The kernels unpack p once (:func:`unpack`) and call :func:`return_map_s`."""
+    p0, p1, p2, p3, p4 = unpack(p)
+    return return_map_s(kind, p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac)
+
+
+@njit(cache=True, nogil=True)
+def unpack(p):  # pragma: no cover
+    """The parameter array as five scalars (missing entries 0)."""
+    n = p.shape[0]
+    return (p[0], p[1] if n > 1 else 0.0, p[2] if n > 2 else 0.0, p[3] if n > 3 else 0.0,
+            p[4] if n > 4 else 0.0)  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def return_map_s(kind, p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac):  # pragma: no cover
+    """:func:`return_map` with the parameters as scalars (no array crosses the call)."""
     qtx = kx * tx
     qty = ky * ty
     qn = math.sqrt(qtx * qtx + qty * qty)
     if kind == COULOMB:
-        mu = p[0]
-        lim = math.inf if mu == math.inf else mu * q
+        lim = math.inf if p0 == math.inf else p0 * q
         e = qn - lim - tol
         if e <= 0.0:
             return tx, ty, e, False, 1.0, 0.0, 0.0, 1.0
         ux, uy, a, b, c, d = _project(tx, ty, qn, lim, kx, ky, jac)
         return ux, uy, e, True, a, b, c, d
     if kind == STATIC_KINETIC:
-        lim = (p[1] if sl_prev else p[0]) * q
+        lim = (p1 if sl_prev else p0) * q
         e = qn - lim - tol
         if e <= 0.0:
             return tx, ty, e, False, 1.0, 0.0, 0.0, 1.0
-        ux, uy, a, b, c, d = _project(tx, ty, qn, p[1] * q, kx, ky, jac)
+        ux, uy, a, b, c, d = _project(tx, ty, qn, p1 * q, kx, ky, jac)
         return ux, uy, e, True, a, b, c, d
-    # VELOCITY (isotropic tread)
-    mu_k = p[0] if p[2] == math.inf else p[1]
-    lim = (mu_k if sl_prev else p[0]) * q
+    # VELOCITY (isotropic tread): p = μs, μk, v_S, δ, Vr
+    mu_k = p0 if p2 == math.inf else p1
+    lim = (mu_k if sl_prev else p0) * q
     e = qn - lim - tol
     if e <= 0.0 or q <= 0.0:
         if q <= 0.0 and e > 0.0:
             return 0.0, 0.0, e, True, 0.0, 0.0, 0.0, 0.0
         return tx, ty, e, False, 1.0, 0.0, 0.0, 1.0
     A = qn / q
-    c = kx * h / (q * p[4])
-    w = _sliding_speed(p, A, c)
+    c = kx * h / (q * p4)
+    w, mu, dmu = _sliding_speed(p0, p1, p2, p3, A, c)
     if w < 0.0:  # no sliding solution: the bristle re-adheres
         return tx, ty, -0.0, False, 1.0, 0.0, 0.0, 1.0
-    L = q * stribeck(p, w)
+    L = q * mu
     ux, uy, a, b, cc, d = _project(tx, ty, qn, L, kx, ky, jac)
     if jac:
-        g = q * _stribeck_slope(p, w) * p[4] / h  # dL/dr = g k/(k + g), r = |u_t|
+        g = q * dmu * p4 / h  # dL/dr = g k/(k + g), r = |u_t|
         den = kx + g
         dl = g * kx / den if den != 0.0 else 0.0
         nx_ = qtx / qn
