@@ -413,7 +413,7 @@ def _advance(x, y, pg, h):  # pragma: no cover
     return c * x + s * y - h * f1, -s * x + c * y + h * f2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _friction(fk, fw, tx, ty, q, kx, ky, h, tol, sl):  # pragma: no cover
     """The friction law (fk, fw) at one step (2.2), (2.3): (ux, uy, excess, sliding), with the
     excess |K u_t| − (limit of adhesion) (adhesion when <= tol) and the pressure q (Pa). The

@@ -69,7 +69,7 @@ def table_value(p, s, v):  # pragma: no cover
     return p[0] * ((1.0 - ti) * ((1.0 - tj) * q00 + tj * q01) + ti * ((1.0 - tj) * q10 + tj * q11))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def qz_at(kind, p, x, y, a, b, rect):  # pragma: no cover
     """Pressure (Pa) of the law (kind, p) at (x, y) on the rectangle (``rect``) or the ellipse of
     half-axes a, b (m); 0 outside the patch."""
