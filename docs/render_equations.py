@@ -502,6 +502,51 @@ SETS: tuple[EquationSet, ...] = (
             ),
         ),
     ),
+    EquationSet(
+        "translational_uniform",
+        "Uniform pressure, pure translational slip, rectangular patch (beyond the book, docs/LAWS.md)",
+        (
+            Line(
+                r"$q_z = q_0 = \dfrac{F_z}{4ab},\qquad \xi_S = \dfrac{\mu q_0}{k\sigma},"
+                r"\qquad \sigma_u = \dfrac{\mu F_z}{2C_\sigma}$"
+            ),
+            Line(
+                r"$\mathbf{F}_t = C_\sigma\vsigma,\quad M_z = -\dfrac{aC_\sigma}{3}\sigma_y,"
+                r"\qquad \sigma \leq \sigma_u$"
+            ),
+            Line(
+                r"$\mathbf{F}_t = \mu F_z\left(1 - \dfrac{\sigma_u}{2\sigma}\right)"
+                r"\dfrac{\vsigma}{\sigma},\quad "
+                r"M_z = -\dfrac{\mu F_z}{2a}\,\xi_S\left(\dfrac{a}{2} - \dfrac{\xi_S}{6}\right)"
+                r"\dfrac{\sigma_y}{\sigma},"
+                r"\qquad \sigma > \sigma_u$"
+            ),
+        ),
+    ),
+    EquationSet(
+        "translational_static_kinetic",
+        "Static/kinetic friction, pure translational slip, rectangular patch (beyond the book, docs/LAWS.md)",
+        (
+            Line(
+                r"$\Vert\mathbf{q}_t\Vert \leq \mu_s q_z$ (adhesion),    "
+                r"$\Vert\mathbf{q}_t\Vert = \mu_k q_z$ (sliding),    $\mu_k \leq \mu_s$"
+            ),
+            Line(
+                r"$\xi_S = 2a(1 - \theta),\qquad \theta = \dfrac{\sigma}{\sigma_s},"
+                r"\qquad \sigma_s = \dfrac{3\mu_s F_z}{C_\sigma}$"
+            ),
+            Line(
+                r"$\mathbf{F}_t = \left[C_\sigma\sigma(1 - \theta)^2 + \mu_k F_z\theta^2(3 - 2\theta)\right]"
+                r"\dfrac{\vsigma}{\sigma},\qquad \theta < 1$"
+            ),
+            Line(
+                r"$M_z = \left[C_\sigma a\sigma t^2\left(1 - \dfrac{4t}{3}\right)"
+                r" - 3a\mu_k F_z t^2(1 - t)^2\right]"
+                r"\dfrac{\sigma_y}{\sigma},\quad t = 1 - \theta$"
+            ),
+            Line(r"$\mathbf{F}_t = \mu_k F_z\dfrac{\vsigma}{\sigma},\qquad M_z = 0,\qquad \theta \geq 1$"),
+        ),
+    ),
 )
 
 # Which images apply to each model of the solver (SteadyResult.model; "numerical" for the
@@ -527,6 +572,15 @@ MODELS: dict[str, dict[str, list[str]]] = {
     "numerical": {
         shape: ["numerical", "friction", "pressure", "critical", stiff, "trail"]
         for shape, stiff in _COMMON.items()
+    },
+    # beyond the book (docs/LAWS.md): the rectangle and the thin tyre
+    "translational_uniform": {
+        shape: ["translational_uniform", "friction", "stiffness_rect", "trail"]
+        for shape in ("rectangular", "thin")
+    },
+    "translational_static_kinetic": {
+        shape: ["translational_static_kinetic", "pressure", "stiffness_rect", "trail"]
+        for shape in ("rectangular", "thin")
     },
 }
 # the exact theory (Ch. 5): no thin tyre (the trajectories need a width)

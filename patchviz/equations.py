@@ -29,6 +29,8 @@ MODELS = (
     "pure_spin",
     "lateral_spin",
     "numerical",
+    "translational_uniform",
+    "translational_static_kinetic",
     "exact_closed_form",
     "exact_trajectories",
 )

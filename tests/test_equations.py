@@ -32,6 +32,12 @@ PRODUCED = [
     *[(m, "rectangular", True) for m in (*ON_ANY_PATCH, "pure_spin", "lateral_spin")],
 ]
 PRODUCED += [(m, s, False) for m in equations.EXACT_MODELS for s in ("rectangular", "elliptical")]
+# beyond the book (docs/LAWS.md): pure translational slip on the rectangle and the thin tyre
+PRODUCED += [
+    (m, "rectangular", t)
+    for m in ("translational_uniform", "translational_static_kinetic")
+    for t in (False, True)
+]
 ALL_COMBOS = [(m, s, t) for m in equations.MODELS for s in equations.SHAPES for t in (False, True)]
 
 # equation numbers each image must show (the sets the explorer promises)

@@ -216,7 +216,7 @@ def _order(errs, ns):
 def test_uniform_closed_form_against_solver(sy):
     p = RECT.replace(pressure=Uniform())
     ex = closed.closed_form(p, 0.0, sy, 0.0)
-    assert ex.model == "translational-uniform"
+    assert ex.model == "translational_uniform"
     ns = np.array([25, 50, 100, 200])
     eF, eM = [], []
     for n in ns:
@@ -243,7 +243,7 @@ def test_uniform_closed_form_shape():
 def test_static_kinetic_closed_form_against_solver(sy):
     p = RECT.replace(friction=StaticKinetic(1.0, 0.7))
     ex = closed.closed_form(p, 0.0, sy, 0.0)
-    assert ex.model == "translational-static_kinetic"
+    assert ex.model == "translational_static_kinetic"
     ns = np.array([25, 50, 100, 200, 400])
     errs = []
     for n in ns:
@@ -310,8 +310,6 @@ def test_bimodal_pressure_splits_the_sliding_zone():
     sy = 0.12
     par = solve_numerical(RECT, 0.0, sy, 0.0, n_xi=200, n_eta=2)
     bim = solve_numerical(RECT.replace(pressure=Bimodal(0.15)), 0.0, sy, 0.0, n_xi=200, n_eta=2)
-    ex_p = par.fields.qy[0]  # placeholder to keep shapes alike
-    assert ex_p.shape == bim.fields.qy[0].shape
     adh_p = par.fields.adhesion[0]
     adh_b = bim.fields.adhesion[0]
     assert _sliding_zones(~adh_p) == 1
@@ -619,3 +617,16 @@ def test_readme_lists_every_law_and_parameter():
             assert f"`{name}`" in text, name
             for p in spec.params:
                 assert f"`{p.name}`" in text, (name, p.name)
+
+
+def test_exact_closed_form_holds_for_any_pressure_and_refuses_friction_laws():
+    from patchviz.core.exact import solve_exact
+
+    inf = RECT.replace(mu=math.inf)
+    g = make_grid(inf, 20, 6)
+    a = solve_exact(inf, 0.05, 0.1, 1.0, 0.5, grid=g, method="closed_form")
+    b = solve_exact(inf.replace(pressure=Bimodal(0.3)), 0.05, 0.1, 1.0, 0.5, grid=g, method="closed_form")
+    assert float(a.Fy) == float(b.Fy)  # vanishing sliding does not involve the pressure
+    with pytest.raises(ValueError, match="tyre.friction.law = 'static_kinetic'"):
+        solve_exact(RECT.replace(friction=StaticKinetic(1.0, 0.7)), 0.05, 0.1, 1.0, 0.5, grid=g,
+                    method="closed_form")  # fmt: skip

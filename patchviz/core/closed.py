@@ -449,7 +449,7 @@ def _translational_1d(
             edges = edges + (_cross_edge(params, "sliding", a - x_s),)
     eqs = ("2.2a", "2.2b", "2.24a", "2.24b", "3.10", "3.12", "3.26")
     _ = mus
-    return _result(params, sx, sy, 0.0 * sx, Fx, Fy, Mz, adh, f"translational-{kind}", eqs, grid, fields,
+    return _result(params, sx, sy, 0.0 * sx, Fx, Fy, Mz, adh, f"translational_{kind}", eqs, grid, fields,
                    edges, xs)  # fmt: skip
 
 

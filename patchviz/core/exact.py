@@ -712,6 +712,12 @@ def solve_exact_closed_form(
     """Vanishing-sliding steady state from the closed forms (5.16)-(5.17), (5.29)-(5.43) on the
     grid nodes, forces by the same quadrature as the numerical route. Needs μ = ∞ (the book gives
     no closed form with limited friction) and, on the ellipse, a² <= b(b + 1/|ϕγ|)."""
+    if params.friction_law is not None:
+        raise ValueError(
+            f"tyre.friction.law = {params.friction.name!r}: the exact theory has closed forms only in "
+            "vanishing sliding (Coulomb with mu = inf, Sect. 5.1), where no friction law acts; use "
+            "method = 'numerical' (Sect. 5.2), which takes every law"
+        )
     if not math.isinf(params.mu):
         raise ValueError(
             f"tyre.mu = {params.mu:g}: the exact theory has closed forms only in vanishing sliding "

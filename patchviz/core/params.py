@@ -207,8 +207,11 @@ class TyreParams:
     @property
     def friction(self) -> FrictionLaw:
         """The friction law: ``friction_law``, or Coulomb with ``mu`` (the shorthand)."""
-        law = self.friction_law
-        return Coulomb(self.mu) if law is None else law
+        law = self.__dict__.get("_friction")
+        if law is None:
+            law = Coulomb(self.mu) if self.friction_law is None else self.friction_law
+            object.__setattr__(self, "_friction", law)  # a cache, not a field
+        return law
 
     # ------------------------------------------------------------------ laws
     @property
@@ -219,7 +222,11 @@ class TyreParams:
     @property
     def qz_peak(self) -> float:
         """Largest pressure of the law on the patch, Pa (qz* for the parabola)."""
-        return self.pressure.peak(self)
+        v = self.__dict__.get("_qz_peak")
+        if v is None:
+            v = self.pressure.peak(self)
+            object.__setattr__(self, "_qz_peak", v)  # a cache, not a field
+        return v
 
     @property
     def My(self) -> float:
