@@ -834,7 +834,7 @@ class Scenario:
                     f"{', '.join(SECTIONS)}"
                 )
             _apply(d, self, section, key, value)
-        return scenario_from_dict(d)
+        return scenario_from_dict(d, tyre=self.tyre)
 
     def with_tyre(self, **changes: Any) -> Scenario:
         """A copy with [tyre] keys changed (same rules as :meth:`with_overrides`)."""
@@ -851,7 +851,7 @@ class Scenario:
         """A copy with a new slip specification (the whole [slip] table; missing values are 0)."""
         d = self.to_dict()
         d["slip"] = dict(values) if definition is None else {"definition": definition, **values}
-        return scenario_from_dict(d)
+        return scenario_from_dict(d, tyre=self.tyre)
 
     def replace_slip(self, **theoretical: float) -> Scenario:
         """A copy with theoretical slips: the given keys (sigma_x, sigma_y, phi or phi_gamma,
@@ -907,9 +907,13 @@ def _apply(d: dict[str, Any], scn: Scenario, section: str, key: str, value: Any)
 
 # ---------------------------------------------------------------------------------------------
 # building, loading, saving
-def scenario_from_dict(d: Mapping[str, Any], base_dir: str | os.PathLike | None = None) -> Scenario:
+def scenario_from_dict(
+    d: Mapping[str, Any], base_dir: str | os.PathLike | None = None, *, tyre: TyreParams | None = None
+) -> Scenario:
     """Validate a schema dict (as read from TOML or JSON) and build the :class:`Scenario`.
-    ``base_dir`` resolves file names in it (a pressure table); default the working directory."""
+    ``base_dir`` resolves file names in it (a pressure table); default the working directory.
+    ``tyre``: the tyre the dict was made from; its laws are reused where their tables are
+    unchanged (a pressure file is then not read again, e.g. by :meth:`Scenario.with_overrides`)."""
     if not isinstance(d, Mapping):
         raise ValueError(f"a scenario must be a table (TOML) or an object (JSON), got {type(d).__name__}")
     for k in d:
@@ -928,7 +932,7 @@ def scenario_from_dict(d: Mapping[str, Any], base_dir: str | os.PathLike | None 
         raise ValueError(
             "tyre is missing; valid: a [tyre] table with shape, a, b, Fz, mu and a tread stiffness"
         )
-    params, spec = _tyre_from_table(d["tyre"], base_dir)
+    params, spec = _tyre_from_table(d["tyre"], base_dir, known=tyre)
     slip = _slip_from_table(d.get("slip", {}), params.Rr, params.eps_gamma)
     solve = _solve_from_table(d.get("solve", {}))
     transient = None

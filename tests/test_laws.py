@@ -630,3 +630,13 @@ def test_exact_closed_form_holds_for_any_pressure_and_refuses_friction_laws():
     with pytest.raises(ValueError, match="tyre.friction.law = 'static_kinetic'"):
         solve_exact(RECT.replace(friction=StaticKinetic(1.0, 0.7)), 0.05, 0.1, 1.0, 0.5, grid=g,
                     method="closed_form")  # fmt: skip
+
+
+def test_overrides_keep_a_table_file_law(tmp_path, monkeypatch):
+    (tmp_path / "p.csv").write_text("0, 0\n0.3, 1\n1, 0\n")
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps(scn({"pressure": {"law": "table", "file": "p.csv"}})))
+    s = load_scenario(f)
+    monkeypatch.chdir(Path(__file__).resolve().parent)  # the file is not next to the working directory
+    s2 = s.with_overrides(["slip.sigma_y=0.2"]).with_slip(sigma_y=0.3)
+    assert s2.tyre.pressure == s.tyre.pressure and s2.slip.sigma_y == 0.3
