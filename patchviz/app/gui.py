@@ -23,7 +23,7 @@ from typing import Any
 
 import viser
 
-from ..viz.controls import CONTROLS, Control, ExplorerState, shown
+from ..viz.controls import Control, ExplorerState, all_controls, shown
 
 
 def add_widget(gui: Any, c: Control, value: Any = None) -> Any:
@@ -49,10 +49,10 @@ class ControlWidgets:
         self,
         gui: Any,
         on_change: Callable[[Control, Any], None],  # (control, widget handle)
-        controls: tuple[Control, ...] = CONTROLS,
+        controls: tuple[Control, ...] | None = None,
     ):
         self.gui = gui
-        self.controls = controls
+        self.controls = controls if controls is not None else all_controls()
         self.by_key = {c.key: c for c in controls}
         self.h: dict[str, Any] = {}
         self._on_change = on_change

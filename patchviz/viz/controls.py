@@ -358,6 +358,11 @@ def _display_checkbox(key: str, name: str, initial: bool) -> Control:
     )  # fmt: skip
 
 
+def _coulomb(st: ExplorerState) -> bool:
+    """True while friction is Coulomb's law, given by the μ slider (the book's law)."""
+    return st.scenario.tyre.friction.SPEC.name == "coulomb"
+
+
 def _by_load(key: str) -> Callable[[ExplorerState], bool]:
     """True while a [load] law sets tyre.<key> from Fz (the control then shows, not edits)."""
 
@@ -410,10 +415,10 @@ def _build() -> tuple[Control, ...]:
                 visible=lambda st: _d(st) == "geometrical" or st.exact, interactive=True),
         Control("mu", "μ friction", "-", "slider", E, fl, "tyre.mu",
                 lambda st: tp(st).mu if math.isfinite(tp(st).mu) else st.mu_finite, _set_mu,
-                1.0, 0.1, 2.0, 0.01, interactive=True,
+                1.0, 0.1, 2.0, 0.01, interactive=True, visible=_coulomb,
                 disabled=lambda st: not math.isfinite(tp(st).mu) or _by_load("mu")(st)),
         Control("mu_inf", "μ = ∞ (vanishing sliding)", "", "checkbox", E, fl, "tyre.mu",
-                lambda st: not math.isfinite(tp(st).mu), _set_mu_inf, False, resync=True),
+                lambda st: not math.isfinite(tp(st).mu), _set_mu_inf, False, resync=True, visible=_coulomb),
         Control("Fz", "Fz load", "N", "slider", E, fl, "tyre.Fz",
                 lambda st: tp(st).Fz, _set_tyre("Fz"), 3000.0, 500.0, 10000.0, 50.0, interactive=True),
         # Tyre tab
@@ -507,6 +512,128 @@ def _build() -> tuple[Control, ...]:
 
 
 CONTROLS: tuple[Control, ...] = _build()
+
+
+# ---------------------------------------------------------------------------------------------
+# the pressure and friction laws: controls generated from their declarative specs
+LAW_FOLDER = "Laws (beyond the book)"
+LAW_LABELS = {"pressure": "Pressure law", "friction": "Friction law"}
+DEFAULT_LAW = {"pressure": "parabolic", "friction": "coulomb"}
+VR_RANGE = (0.5, 60.0)  # m/s, the rolling speed slider
+
+
+def _law(st: ExplorerState, family: str) -> Any:
+    t = st.scenario.tyre
+    return t.pressure if family == "pressure" else t.friction
+
+
+def _law_name(st: ExplorerState, family: str) -> str:
+    return _law(st, family).SPEC.name
+
+
+def _set_law(st: ExplorerState, family: str, name: Any) -> ExplorerState:
+    """Choose a law by name: its parameters start at their defaults (the book's law is the
+    scenario's shorthand: no [tyre.pressure] table; tyre.mu for Coulomb)."""
+    from ..core.laws.spec import law_class
+
+    cls = law_class(family, name, f"tyre.{family}.law")
+    if _law_name(st, family) == name:
+        return st
+    t = _tyre_table(st)
+    params = {p.name: p.default for p in cls.SPEC.params}
+    if family == "pressure":
+        t.pop("pressure", None)
+        if name != DEFAULT_LAW["pressure"]:
+            t["pressure"] = {"law": name, **params}
+    else:
+        old = _law(st, "friction")
+        mu = getattr(old, "mu", getattr(old, "mu_s", 1.0))
+        t.pop("friction", None)
+        t.pop("mu", None)
+        if name == DEFAULT_LAW["friction"]:
+            t["mu"] = mu
+        else:
+            if "mu_s" in params and math.isfinite(mu):
+                params["mu_s"] = mu
+                if "mu_k" in params:
+                    params["mu_k"] = min(params["mu_k"], mu)
+            t["friction"] = {"law": name, **params}
+    return _with_tyre(st, t)
+
+
+def _set_law_param(family: str, name: str, key: str) -> Callable[[ExplorerState, Any], ExplorerState]:
+    def set_(st: ExplorerState, v: Any) -> ExplorerState:
+        if _law_name(st, family) != name:
+            return st  # a control of a law not chosen (hidden) changes nothing
+        t = _tyre_table(st)
+        table = dict(t.get(family) or {"law": name})
+        table[key] = float(v)
+        t[family] = table
+        return _with_tyre(st, t)
+
+    return set_
+
+
+def _slider_range(p: Any) -> tuple[float, float]:
+    """A finite slider range inside the parameter's valid range."""
+    lo = p.lo if math.isfinite(p.lo) else -10.0 * max(abs(float(p.default)), 1.0)
+    hi = p.hi if math.isfinite(p.hi) else max(10.0 * abs(float(p.default)), lo + 10.0)
+    if p.lo_open:
+        lo += p.step
+    if p.hi_open:
+        hi -= p.step
+    return float(lo), float(hi)
+
+
+def law_controls() -> tuple[Control, ...]:
+    """The law selectors and one control per float parameter of every registered law (visible
+    while its law is chosen), generated from the law specs (:mod:`patchviz.core.laws.spec`):
+    a law registered later (e.g. by a test) gets its controls the next time a tab is built.
+    Coulomb's μ is the μ slider of "Friction and load"; the rolling speed Vr (m/s) shows with
+    a speed-dependent law."""
+    from ..core.laws.spec import list_laws
+
+    out: list[Control] = []
+    for family, specs in list_laws().items():
+        names = tuple(specs)
+        out.append(Control(
+            f"{family}_law", LAW_LABELS[family], "", "dropdown", "Tyre", LAW_FOLDER, f"tyre.{family}.law",
+            lambda st, f=family: _law_name(st, f), lambda st, v, f=family: _set_law(st, f, v),
+            options=names, initial=DEFAULT_LAW[family] if DEFAULT_LAW[family] in names else names[0],
+            resync=True,
+        ))  # fmt: skip
+        for name, spec in specs.items():
+            if family == "friction" and name == DEFAULT_LAW["friction"]:
+                continue
+            for p in spec.params:
+                if p.kind != "float":
+                    continue  # a file or a table: given in the scenario file
+                lo, hi = _slider_range(p)
+                out.append(Control(
+                    f"{family}.{name}.{p.name}", f"{p.label} · {name.replace('_', ' ')}", p.unit or "-",
+                    "slider", "Tyre", LAW_FOLDER, f"tyre.{family}.{p.name}",
+                    lambda st, f=family, n=name, k=p.name, d=float(p.default): (
+                        float(getattr(_law(st, f), k)) if _law_name(st, f) == n else d
+                    ),
+                    _set_law_param(family, name, p.name), float(p.default), lo, hi, float(p.step),
+                    visible=lambda st, f=family, n=name: _law_name(st, f) == n, interactive=True,
+                ))  # fmt: skip
+    out.append(Control(
+        "Vr", "Vr rolling speed", "m/s", "slider", "Explore", "Friction and load", "slip.Vr",
+        lambda st: float(st.scenario.slip.rolling_speed),
+        lambda st, v: _with_slip(st, {**_slip_table(st), "Vr": float(v)}),
+        10.0, VR_RANGE[0], VR_RANGE[1], 0.5,
+        visible=lambda st: "velocity" in _law_name(st, "friction") or st.scenario.slip.Vr is not None,
+        interactive=True,
+    ))  # fmt: skip
+    return tuple(out)
+
+
+def all_controls() -> tuple[Control, ...]:
+    """:data:`CONTROLS` and the controls of the registered laws (:func:`law_controls`)."""
+    return CONTROLS + law_controls()
+
+
 # what the presenter mode keeps on screen: the slips, friction, load, theory, shape, surface
 PRESENTER_KEYS = frozenset({
     "presenter", "theory", "definition", "sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "phi_gamma",

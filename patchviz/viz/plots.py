@@ -141,9 +141,14 @@ def plot_base(family: CurveFamily, max_points: int = 800) -> PlotData:
     return make_plot_data(family, None, max_points)
 
 
-def overlay_base(primary: CurveFamily, secondary: CurveFamily, max_points: int = 800) -> PlotData:
+def overlay_base(
+    primary: CurveFamily,
+    secondary: CurveFamily,
+    max_points: int = 800,
+    tags: tuple[str, str] = ("exact", "classic"),
+) -> PlotData:
     """:func:`make_overlay_plot_data` without the marker."""
-    return make_overlay_plot_data(primary, secondary, None, max_points)
+    return make_overlay_plot_data(primary, secondary, None, max_points, tags)
 
 
 def make_overlay_plot_data(

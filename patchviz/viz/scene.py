@@ -895,6 +895,12 @@ def build_patch_scene(
             pad, pad.values(p.mu * qz) * hs, color=colors.BOUND, opacity=BOUND_OPACITY
         )
         legend.append(("friction bound μqz", colors.BOUND_HEX))
+        mu_k = getattr(p.friction, "mu_k", None)  # a law with a kinetic coefficient below μs
+        if mu_k is not None and math.isfinite(float(mu_k)) and float(mu_k) < p.mu:
+            meshes["/patch/bound_kinetic"] = _surface_mesh(
+                pad, pad.values(float(mu_k) * qz) * hs, color=colors.BOUND_KINETIC, opacity=BOUND_OPACITY
+            )
+            legend.append(("kinetic bound μk qz", colors.BOUND_KINETIC_HEX))
     if opts.show_pressure:
         meshes["/patch/pressure"] = _surface_mesh(
             pad, pad.values(qz) * hs, color=colors.PRESSURE, opacity=PRESSURE_OPACITY

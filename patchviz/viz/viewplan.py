@@ -107,6 +107,12 @@ class ViewPlan:
     plots: tuple[PlotPlan, ...]
     run: Any = None
     s_bar: float | None = None
+    baseline: bool = False  # laws beyond the book: the book's parabolic + Coulomb tyre dashed
+
+    @property
+    def tags(self) -> tuple[str, str]:
+        """Legend tags of an overlay: (this state's curves, the dashed reference curves)."""
+        return ("exact", "classic") if self.exact else ("this law", "book")
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -136,6 +142,8 @@ def plan_view(scn: Scenario, result: Any, run: Any = None, s_bar: float | None =
     lats = (lat, *reference_values(lat, LATERAL_REFS[pdef]))
     lons = (lon, *reference_values(lon, LONGITUDINAL_REFS))
     ex = scn.solve.theory == "exact"
+    t = scn.tyre
+    base = not ex and (t.pressure.SPEC.name != "parabolic" or t.friction.SPEC.name != "coulomb")
     spin = abs(s.phi) > 0.0 or scn.tyre.thin
     phi_max = None
     if spin and ex and s.definition != "geometrical" and s.phi != 0.0 and s.phi_gamma != 0.0:
@@ -144,12 +152,12 @@ def plan_view(scn: Scenario, result: Any, run: Any = None, s_bar: float | None =
         phi_max = min(top, max(abs(s.phi), 1e-9) * 1e3)
     spin_x = vals.get("phi_psi", s.phi) if s.definition == "geometrical" else s.phi
     plots = [
-        PlotPlan("friction_circle", "friction_circle", (Fx, Fy), overlay=ex),
-        PlotPlan("lateral_Fy", "lateral", (lat, Fy)),
-        PlotPlan("lateral_Mz", "lateral", (lat, Mz)),
-        PlotPlan("longitudinal_Fx", "longitudinal", (lon, Fx)),
-        PlotPlan("longitudinal_Mz", "longitudinal", (lon, Mz), overlay=ex),
-        PlotPlan("gough", "lateral", (Fy, Mz)),
+        PlotPlan("friction_circle", "friction_circle", (Fx, Fy), overlay=ex or base),
+        PlotPlan("lateral_Fy", "lateral", (lat, Fy), overlay=base),
+        PlotPlan("lateral_Mz", "lateral", (lat, Mz), overlay=base),
+        PlotPlan("longitudinal_Fx", "longitudinal", (lon, Fx), overlay=base),
+        PlotPlan("longitudinal_Mz", "longitudinal", (lon, Mz), overlay=ex or base),
+        PlotPlan("gough", "lateral", (Fy, Mz), overlay=base),
     ]
     if spin:
         spin_plots = [PlotPlan("spin_Fy", "spin", (spin_x, Fy)), PlotPlan("spin_Mz", "spin", (spin_x, Mz))]
@@ -159,7 +167,7 @@ def plan_view(scn: Scenario, result: Any, run: Any = None, s_bar: float | None =
     return ViewPlan(
         scenario=_steady(scn), definition=pdef, lon=lon, lat=lat, lats=lats, lons=lons,
         forces=(Fx, Fy, Mz), spin=spin, spin_x=spin_x, phi_max=phi_max, exact=ex, plots=tuple(plots),
-        run=run, s_bar=s_bar,
+        run=run, s_bar=s_bar, baseline=base,
     )  # fmt: skip
 
 
@@ -213,6 +221,16 @@ def _key(scn: Scenario, swept: frozenset[str], params: tuple) -> tuple:
     return (scn.tyre, o.theory, o.method, tuple(o.grid), s.definition, unswept, chi, params)
 
 
+def book_baseline(scn: Scenario) -> Scenario:
+    """The book's tyre beside a tyre with other laws: parabolic pressure (3.9)/(3.22) and Coulomb
+    friction with μ = μs (the adhesion limit of the scenario's law), at the same Fz."""
+    t = dict(scn.tyre_spec or {})
+    t.pop("pressure", None)
+    t.pop("friction", None)
+    t["mu"] = float(scn.tyre.mu)
+    return scn.replace(tyre=t)
+
+
 def _grid(scn: Scenario, grid: tuple[int, int], theory: str | None = None) -> Scenario:
     n_xi, n_eta = scn.solve.grid
     g = (min(n_xi, grid[0]), min(n_eta, grid[1]))
@@ -237,7 +255,13 @@ def plot_data(
     ex = plan.exact
     grid, n = (quality.exact_grid, quality.exact_n) if ex else (quality.grid, quality.n)
     pscn = _grid(scn, grid)
-    cscn = _grid(scn, quality.grid, theory="classic") if ex else pscn
+    second = ex or plan.baseline  # the dashed reference curves: classic theory, or the book's tyre
+    if ex:
+        cscn = _grid(scn, quality.grid, theory="classic")
+    elif plan.baseline:
+        cscn = _grid(book_baseline(scn), quality.grid)
+    else:
+        cscn = pscn
     pdef, lats, lons = plan.definition, plan.lats, plan.lons
     wrap = around_sweeps if (ex and around_sweeps is not None) else contextlib.nullcontext
     fams: dict[str, Any] = {}
@@ -258,19 +282,22 @@ def plot_data(
                   lambda: sweeps.friction_circle(pscn, lateral=lats, definition=pdef, n=n)),
         cache.get("fc_classic", _key(cscn, _TRANSLATIONAL, (pdef, lats, quality.n)),
                   lambda: sweeps.friction_circle(cscn, lateral=lats, definition=pdef, n=quality.n))
-        if ex else None,
+        if second else None,
     ))  # fmt: skip
     nl = quality.lateral_n or n
-    family("lateral", lambda: cache.get(
-        "lat", _key(pscn, _TRANSLATIONAL, (pdef, lons, nl)),
-        lambda: sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=nl),
+    family("lateral", lambda: (
+        cache.get("lat", _key(pscn, _TRANSLATIONAL, (pdef, lons, nl)),
+                  lambda: sweeps.lateral_curves(pscn, longitudinal=lons, definition=pdef, n=nl)),
+        cache.get("lat_classic", _key(cscn, _TRANSLATIONAL, (pdef, lons, nl)),
+                  lambda: sweeps.lateral_curves(cscn, longitudinal=lons, definition=pdef, n=nl))
+        if plan.baseline else None,
     ))  # fmt: skip
     family("longitudinal", lambda: (
         cache.get("lon", _key(pscn, _TRANSLATIONAL, (pdef, lats[:3], n)),
                   lambda: sweeps.longitudinal_families(pscn, lateral=lats[:3], definition=pdef, n=n)),
         cache.get("lon_classic", _key(cscn, _TRANSLATIONAL, (pdef, lats[:3], quality.n)),
                   lambda: sweeps.longitudinal_families(cscn, lateral=lats[:3], definition=pdef, n=quality.n))
-        if ex else None,
+        if second else None,
     ))  # fmt: skip
     family("spin", lambda: cache.get(
         "spin", _key(pscn, _SPIN, (plan.phi_max, 2 * n + 1)),
@@ -284,7 +311,8 @@ def plot_data(
         if p.family == "friction_circle":
             fam, classic = f
         elif p.family == "lateral":
-            fam, classic = f[("lateral_Fy", "lateral_Mz", "gough").index(p.key)], None
+            i = ("lateral_Fy", "lateral_Mz", "gough").index(p.key)
+            fam, classic = f[0][i], (f[1][i] if f[1] is not None else None)
         elif p.family == "longitudinal":
             i = ("longitudinal_Fx", "longitudinal_Mz").index(p.key)
             fam, classic = f[0][i], (f[1][i] if f[1] is not None else None)
@@ -292,7 +320,9 @@ def plot_data(
             fam, classic = f[("spin_Fy", "spin_Mz").index(p.key)], None
         if p.overlay and classic is not None:
             pair = (fam, classic)
-            base = cache.derived(p.key, pair, lambda pair=pair: overlay_base(*pair, quality.max_points))
+            base = cache.derived(
+                p.key, pair, lambda pair=pair: overlay_base(*pair, quality.max_points, tags=plan.tags)
+            )
         else:
             base = cache.derived(p.key, (fam,), lambda fam=fam: plot_base(fam, quality.max_points))
         out[p.key] = with_marker(base, p.marker)
