@@ -597,6 +597,19 @@ def test_toy_law_runs_everywhere(toy_laws, tmp_path):
     ex = api.solve(s.with_solve(theory="exact", method="numerical"))
     assert abs(float(ex.Fy) - float(r.Fy)) < 2e-2 * s.tyre.mu * s.tyre.Fz
     assert scenario_from_dict(s.to_dict()) == s
+    # the explorer's control builder: a selector entry and one control per parameter, from the spec
+    from patchviz.viz.controls import ExplorerState, law_controls
+
+    by = {c.key: c for c in law_controls()}
+    assert "toy_cosine" in by["pressure_law"].options and "toy_wet" in by["friction_law"].options
+    sharp, grip = by["pressure.toy_cosine.sharpness"], by["friction.toy_wet.grip"]
+    assert (sharp.min, sharp.max, sharp.initial, sharp.step) == (0.1, 5.0, 1.0, 0.1)  # lo is open
+    st = ExplorerState.of(s.replace(transient=None))
+    assert sharp.visible(st) and grip.visible(st) and sharp.get(st) == 1.5 and grip.get(st) == 1.2
+    st = grip.set(sharp.set(st, 2.5), 1.5)
+    assert st.scenario.tyre.pressure == Cosine(2.5) and st.scenario.tyre.mu == pytest.approx(1.5 * 0.8)
+    back = by["pressure_law"].set(st, "parabolic")
+    assert back.scenario.tyre.pressure.SPEC.name == "parabolic" and not sharp.visible(back)
 
 
 def test_velocity_law_converges_with_the_grid():
