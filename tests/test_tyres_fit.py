@@ -204,3 +204,31 @@ def test_longitudinal_mf_data_compare_with_kx_and_dx():
     # 49 samples over |kappa| <= 0.25 leave two points in |kappa| <= 0.02: a secant slope, 1.2 % low
     assert s.comparison[0].C_sigma == pytest.approx(float(c["Kx"]), rel=0.02)
     assert abs(s.comparison[0].C_sigma / float(c["Kx"]) - 1) < abs(row.C_sigma / float(c["Kx"]) - 1)
+
+
+def test_the_laws_parameters_are_fitted_too():
+    """The friction and pressure laws' parameters (registered from their specs) are fittable: a
+    static/kinetic tyre and a power-law pressure are found again from noise-free data."""
+    from patchviz.scenario import load_scenario
+    from patchviz.tyres.fit import REGISTRY
+
+    assert {"mu_s", "mu_k", "v_S", "delta", "n", "shift", "beta"} <= set(REGISTRY)
+    assert REGISTRY["mu_k"].key == "tyre.friction.mu_k" and REGISTRY["n"].key == "tyre.pressure.n"
+    truth = load_scenario("presets/beyond_static_kinetic.toml").replace(transient=None)
+    data = synthetic_data(truth, ALPHA)
+    start = truth.replace(
+        tyre={**truth.tyre_spec, "friction": {"law": "static_kinetic", "mu_s": 1.3, "mu_k": 0.5}}
+    )
+    r = fit_brush(data, start.with_tyre(C_sigma=2.2e4), params=["C_sigma", "mu_s", "mu_k"])
+    assert r.values["mu_s"] == pytest.approx(truth.tyre.friction.mu_s, rel=1e-6)
+    assert r.values["mu_k"] == pytest.approx(truth.tyre.friction.mu_k, rel=1e-6)
+    assert r.scenario.tyre.friction.mu_k == pytest.approx(
+        truth.tyre.friction.mu_k, rel=1e-6
+    )  # in the scenario
+    power = truth.replace(tyre={**_truth().tyre_spec, "pressure": {"law": "power", "n": 2.0}})
+    pdata = synthetic_data(power, ALPHA)
+    rp = fit_brush(pdata, power.replace(tyre={**power.tyre_spec, "pressure": {"law": "power", "n": 1.2}}),
+                   params=["C_sigma", "mu", "n"])  # fmt: skip
+    assert rp.values["n"] == pytest.approx(2.0, rel=1e-5)
+    with pytest.raises(ValueError, match="has no parameter n"):
+        fit_brush(pdata, _truth(), params=["C_sigma", "n"])

@@ -53,7 +53,7 @@ class ControlWidgets:
     ):
         self.gui = gui
         self.controls = controls if controls is not None else all_controls()
-        self.by_key = {c.key: c for c in controls}
+        self.by_key = {c.key: c for c in self.controls}
         self.h: dict[str, Any] = {}
         self._on_change = on_change
         self._local = threading.local()

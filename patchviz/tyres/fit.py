@@ -37,6 +37,7 @@ from scipy.optimize import least_squares
 
 from .. import api
 from ..core import slips
+from ..core.laws.spec import law_class
 from ..core.params import area_factor
 from ..scenario import Scenario, default_scenario, scenario_from_dict
 from .magic_formula import MagicFormula
@@ -112,6 +113,34 @@ for _p in (
 ):  # fmt: skip
     register(_p)
 _LAW_REF = {"a_exponent": "a", "mu_slope": "mu", "C_sigma_exponent": "C_sigma"}
+
+
+def _register_law_params() -> None:
+    """Every float parameter of the registered pressure and friction laws as a fittable
+    parameter named as in the scenario (n, shift, beta; mu_s, mu_k, v_S, delta), written to
+    ``tyre.pressure.<name>`` or ``tyre.friction.<name>``; its bounds are the law spec's valid
+    range (open ends moved in by one step, an infinite end to ten times the default). It fits
+    the scenario's own law (a base scenario without that law is an error naming it)."""
+    from ..core.laws.spec import list_laws
+
+    for family, specs in list_laws().items():
+        for law, spec in specs.items():
+            if family == "friction" and law == "coulomb":
+                continue  # tyre.mu is the Coulomb shorthand
+            for p in spec.params:
+                if p.kind != "float" or p.name in REGISTRY:
+                    continue
+                lo = p.lo + (p.step if p.lo_open else 0.0) if math.isfinite(p.lo) else -10.0
+                hi = (
+                    p.hi - (p.step if p.hi_open else 0.0)
+                    if math.isfinite(p.hi)
+                    else max(10.0 * abs(p.default), 1.0)
+                )
+                register(FitParameter(p.name, p.unit or "-", f"tyre.{family}.{p.name}", (lo, hi),
+                                      description=f"{p.label} ({family} law {law})"))  # fmt: skip
+
+
+_register_law_params()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -316,8 +345,9 @@ def _initial(
         return 0.0
     if name == "a_exponent":
         return 0.5
-    key = REGISTRY[name].key.split(".", 1)
-    v = base.to_dict().get(key[0], {}).get(key[1])
+    v: Any = base.to_dict()
+    for part in REGISTRY[name].key.split("."):  # "tyre.friction.mu_k": nested tables
+        v = v.get(part) if isinstance(v, dict) else None
     return float(v) if isinstance(v, (int, float)) else 0.5 * sum(REGISTRY[name].bounds)
 
 
@@ -331,6 +361,18 @@ class _Problem:
         self.fixed = dict(fixed)
         self.Fz_ref, self.laws, self.mask = Fz_ref, laws, mask
         self.params = [REGISTRY[n] for n in self.names]
+        for p in self.params:  # a law's parameter needs that law in the base scenario
+            sec, key = p.key.split(".", 1)
+            if "." in key:
+                family, k = key.split(".", 1)
+                table = (base.tyre_spec or {}).get(family)
+                names_ = {q.name for q in law_class(family, table.get("law")).SPEC.params} if isinstance(
+                    table, dict) else set()  # fmt: skip
+                if k not in names_:
+                    raise ValueError(
+                        f"--params {k}: the base scenario's {family} law has no parameter {k}; valid: a "
+                        f"[tyre.{family}] law with {k}"
+                    )
 
     def values(self, theta: np.ndarray) -> dict[str, float]:
         v = dict(self.fixed)
@@ -340,11 +382,27 @@ class _Problem:
     def scenario(self, v: Mapping[str, float]) -> Scenario:
         """The base scenario with the values ``v`` (and the load laws at Fz_ref)."""
         over: list[tuple[str, str, Any]] = []
+        nested: list[tuple[str, str, Any]] = []
         for name, x in v.items():
             sec, key = REGISTRY[name].key.split(".", 1)
-            if sec != "load":  # [load] is assembled below; any other section by its key
+            if "." in key:  # a law's parameter: tyre.<pressure|friction>.<name>
+                nested.append((*key.split(".", 1), x))
+            elif sec != "load":  # [load] is assembled below; any other section by its key
                 over.append((sec, key, x))
         scn = self.base.with_overrides(over) if over else self.base
+        if nested:
+            tyre = dict(scn.tyre_spec or {})
+            for family, key, x in nested:
+                table = tyre.get(family)
+                names = {p.name for p in law_class(family, table.get("law")).SPEC.params} if isinstance(
+                    table, dict) else set()  # fmt: skip
+                if key not in names:
+                    raise ValueError(
+                        f"--params {key}: the base scenario's {family} law has no parameter {key}; valid: a "
+                        f"[tyre.{family}] law with {key}"
+                    )
+                tyre[family] = {**table, key: x}
+            scn = scn.replace(tyre=tyre)
         if not self.laws:
             return scn
         t = scn.tyre
