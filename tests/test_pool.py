@@ -160,7 +160,7 @@ def test_processes_default_is_auto() -> None:
 def test_auto_on_an_exposed_host_starts_a_pool(monkeypatch) -> None:
     seen = {}
 
-    def fake_pool(preset, host, port, processes, front):
+    def fake_pool(preset, host, port, processes, front, child_args=()):
         seen.update(preset=preset, host=host, port=port, processes=processes, front=front)
         return 0
 

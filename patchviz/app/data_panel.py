@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import html
 import logging
-import threading
-import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -28,6 +26,7 @@ import viser
 from ..tyres.fit import fit_brush
 from ..tyres.sources import TyreData, overlay_channels, tyre_data_from_text
 from ..viz.plots import LEGEND, PlotData, overlay_plot_data
+from .background import BackgroundJob
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -37,7 +36,6 @@ log = logging.getLogger(__name__)
 CONVENTIONS = ("book", "iso", "sae")
 
 OVERLAY_PLOTS = ("Fy_alpha", "Mz_alpha", "Fx_kappa", "gough", "friction_circle")
-PROGRESS_INTERVAL = 0.1  # s between progress-bar updates
 
 
 class DataPanel:
@@ -50,8 +48,6 @@ class DataPanel:
         self._raw: tuple[bytes, str] | None = None
         self._overlay_key: Any = None
         self._sig: dict[str, Any] = {}
-        self._thread: threading.Thread | None = None
-        self._last_progress = 0.0
         self.last_fit: Any = None
         self.last_error: str | None = None
         self.h: dict[str, Any] = {}
@@ -77,6 +73,7 @@ class DataPanel:
                                  scales=scales, legend=LEGEND, visible=False)
                 for k in OVERLAY_PLOTS
             }  # fmt: skip
+        self.job = BackgroundJob(self.progress, self.status, prefix="fitting… ", quiet=lambda: session.closed)
         self.h["upload"].on_upload(self._uploaded)
         self.h["convention"].on_update(self._convention)
         self.h["fit"].on_click(lambda _e: self.start_fit())
@@ -159,7 +156,7 @@ class DataPanel:
     # ------------------------------------------------------------------ the fit (own thread)
     @property
     def busy(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
+        return self.job.busy
 
     def start_fit(self) -> bool:
         s = self.session
@@ -169,26 +166,14 @@ class DataPanel:
         self.h["fit"].disabled = True
         self.progress.value = 0.0
         self.progress.visible = True
-        self._thread = threading.Thread(
-            target=self._fit, args=(self.data, state.scenario), daemon=True,
-            name=f"patchviz-fit-{s.client.client_id}",
-        )  # fmt: skip
-        self._thread.start()
+        self.job.start(self._fit, (self.data, state.scenario), f"patchviz-fit-{s.client.client_id}")
         return True
 
     def wait(self, timeout: float = 120.0) -> bool:
-        t = self._thread
-        if t is not None:
-            t.join(timeout)
-        return not self.busy
+        return self.job.wait(timeout)
 
     def _report(self, fraction: float, message: str) -> None:
-        now = time.monotonic()
-        if now - self._last_progress < PROGRESS_INTERVAL and fraction < 1.0:
-            return
-        self._last_progress = now
-        self.progress.value = round(100.0 * min(max(float(fraction), 0.0), 1.0), 1)
-        self.status.content = f"fitting… {html.escape(message)}"
+        self.job.report(fraction, html.escape(message))
 
     def _fit(self, data: TyreData, base: Any) -> None:
         s = self.session

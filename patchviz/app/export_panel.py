@@ -14,14 +14,13 @@ writes the files of :mod:`patchviz.export` into one zip, sends it to the browser
 from __future__ import annotations
 
 import logging
-import threading
-import time
 from typing import TYPE_CHECKING, Any
 
 import viser
 
 from ..export import bundle, playback
 from ..export.common import export_stem, png_bytes, write_to_export_dir
+from .background import BackgroundJob
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -39,7 +38,6 @@ CHOICES = (
     ("mp4", "Transient as MP4 (needs ffmpeg)", False, ("mp4",)),
 )
 RENDER_TIMEOUT = 30.0  # s for the browser's render
-PROGRESS_INTERVAL = 0.1  # s between progress-bar updates
 
 
 class ExportPanel:
@@ -49,9 +47,7 @@ class ExportPanel:
         self.session = session
         gui = session.client.gui
         self.h: dict[str, Any] = {}
-        self._thread: threading.Thread | None = None
         self._closed = False
-        self._last_progress = 0.0
         self.last_zip: bytes | None = None
         self.last_path: Any = None
         self.last_error: str | None = None
@@ -76,12 +72,13 @@ class ExportPanel:
             self.h["export"] = gui.add_button("Export", icon=viser.Icon.DOWNLOAD)
             self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
             self.status = gui.add_markdown("")
+        self.job = BackgroundJob(self.progress, self.status, quiet=lambda: self._closed)
         self.h["export"].on_click(lambda _e: self.start())
 
     # ------------------------------------------------------------------ state
     @property
     def busy(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
+        return self.job.busy
 
     def items(self) -> tuple[str, ...]:
         out: list[str] = []
@@ -119,28 +116,14 @@ class ExportPanel:
         self.progress.value = 0.0
         self.progress.visible = True
         self.status.content = "exporting…"
-        self._thread = threading.Thread(
-            target=self._run, args=(snap,), daemon=True, name=f"patchviz-export-{s.client.client_id}"
-        )
-        self._thread.start()
+        self.job.start(self._run, (snap,), f"patchviz-export-{s.client.client_id}")
         return True
 
     def wait(self, timeout: float = 120.0) -> bool:
-        t = self._thread
-        if t is not None:
-            t.join(timeout)
-        return not self.busy
+        return self.job.wait(timeout)
 
-    # ------------------------------------------------------------------ the export thread
     def _report(self, fraction: float, message: str) -> None:
-        if self._closed:
-            return
-        now = time.monotonic()
-        if now - self._last_progress < PROGRESS_INTERVAL and fraction < 1.0:
-            return
-        self._last_progress = now
-        self.progress.value = round(100.0 * min(max(fraction, 0.0), 1.0), 1)
-        self.status.content = message
+        self.job.report(fraction, message)
 
     def state(self, snap: dict[str, Any]) -> bundle.ExportState:
         """The export state of a snapshot of the tab (solved on the full grid): exactly what the

@@ -351,6 +351,23 @@ def _initial(
     return float(v) if isinstance(v, (int, float)) else 0.5 * sum(REGISTRY[name].bounds)
 
 
+def _law_table(tyre: Mapping[str, Any], family: str, key: str) -> dict[str, Any]:
+    """The [tyre.<family>] table of a [tyre] table whose law has the parameter ``key``; a
+    ValueError naming the parameter otherwise."""
+    table = tyre.get(family)
+    names = (
+        {q.name for q in law_class(family, table.get("law")).SPEC.params}
+        if isinstance(table, dict)
+        else set()
+    )
+    if key not in names:
+        raise ValueError(
+            f"--params {key}: the base scenario's {family} law has no parameter {key}; valid: a "
+            f"[tyre.{family}] law with {key}"
+        )
+    return dict(table)
+
+
 class _Problem:
     """The residual function of a fit: parameters -> (model − data)/peak, one vectorised brush
     solve per load group."""
@@ -362,17 +379,9 @@ class _Problem:
         self.Fz_ref, self.laws, self.mask = Fz_ref, laws, mask
         self.params = [REGISTRY[n] for n in self.names]
         for p in self.params:  # a law's parameter needs that law in the base scenario
-            sec, key = p.key.split(".", 1)
+            key = p.key.split(".", 1)[1]
             if "." in key:
-                family, k = key.split(".", 1)
-                table = (base.tyre_spec or {}).get(family)
-                names_ = {q.name for q in law_class(family, table.get("law")).SPEC.params} if isinstance(
-                    table, dict) else set()  # fmt: skip
-                if k not in names_:
-                    raise ValueError(
-                        f"--params {k}: the base scenario's {family} law has no parameter {k}; valid: a "
-                        f"[tyre.{family}] law with {k}"
-                    )
+                _law_table(base.tyre_spec or {}, *key.split(".", 1))
 
     def values(self, theta: np.ndarray) -> dict[str, float]:
         v = dict(self.fixed)
@@ -393,15 +402,7 @@ class _Problem:
         if nested:
             tyre = dict(scn.tyre_spec or {})
             for family, key, x in nested:
-                table = tyre.get(family)
-                names = {p.name for p in law_class(family, table.get("law")).SPEC.params} if isinstance(
-                    table, dict) else set()  # fmt: skip
-                if key not in names:
-                    raise ValueError(
-                        f"--params {key}: the base scenario's {family} law has no parameter {key}; valid: a "
-                        f"[tyre.{family}] law with {key}"
-                    )
-                tyre[family] = {**table, key: x}
+                tyre[family] = {**_law_table(tyre, family, key), key: x}
             scn = scn.replace(tyre=tyre)
         if not self.laws:
             return scn
