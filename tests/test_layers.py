@@ -38,7 +38,7 @@ PLACES = {
 }
 # a third-party package -> the lowest floor allowed to use it (the offline HTML export records
 # its scene with a throwaway viser server)
-EXTERNAL = {"viser": "export", "trimesh": "viz"}
+EXTERNAL = {"viser": "export", "trimesh": "viz", "matplotlib": "export"}
 
 
 def _place(parts: tuple[str, ...]) -> str:
