@@ -47,3 +47,22 @@ class FrictionLaw:
         from ..spec import law_params
 
         return law_params(self)
+
+
+class TwoCoefficients:
+    """A law with a static and a kinetic coefficient (fields ``mu_s``, ``mu_k``): the check
+    0 < μk <= μs after the spec's ranges, and μs as the adhesion limit (2.2)."""
+
+    def __post_init__(self) -> None:
+        from ..spec import check_params
+
+        check_params(self)
+        if self.mu_k > self.mu_s:  # type: ignore[attr-defined]
+            raise ValueError(
+                f"tyre.friction.mu_k = {self.mu_k!r} is out of range; valid range: "  # type: ignore[attr-defined]
+                f"0 < mu_k <= mu_s = {self.mu_s!r}"  # type: ignore[attr-defined]
+            )
+
+    @property
+    def mu_static(self) -> float:
+        return self.mu_s  # type: ignore[attr-defined]

@@ -11,15 +11,15 @@ from typing import Any
 
 import numpy as np
 
-from ..spec import LawSpec, Param, check_params, register
-from .base import FrictionLaw
+from ..spec import LawSpec, Param, register
+from .base import FrictionLaw, TwoCoefficients
 
 STATIC_KINETIC = 1
 
 
 @register
 @dataclass(frozen=True)
-class StaticKinetic(FrictionLaw):
+class StaticKinetic(TwoCoefficients, FrictionLaw):
     mu_s: float = 1.0
     mu_k: float = 0.8
 
@@ -29,18 +29,6 @@ class StaticKinetic(FrictionLaw):
          Param("mu_k", "kinetic coefficient μk (<= μs)", "", 0.0, 10.0, 0.8, 0.01, lo_open=True)),
     )  # fmt: skip
     KIND = STATIC_KINETIC
-
-    def __post_init__(self) -> None:
-        check_params(self)
-        if self.mu_k > self.mu_s:
-            raise ValueError(
-                f"tyre.friction.mu_k = {self.mu_k!r} is out of range; valid range: "
-                f"0 < mu_k <= mu_s = {self.mu_s!r}"
-            )
-
-    @property
-    def mu_static(self) -> float:
-        return self.mu_s
 
     @property
     def mu_min(self) -> float:

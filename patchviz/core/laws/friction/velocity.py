@@ -13,15 +13,15 @@ from typing import Any
 
 import numpy as np
 
-from ..spec import LawSpec, Param, check_params, register
-from .base import FrictionLaw
+from ..spec import LawSpec, Param, register
+from .base import FrictionLaw, TwoCoefficients
 
 VELOCITY = 2
 
 
 @register
 @dataclass(frozen=True)
-class Velocity(FrictionLaw):
+class Velocity(TwoCoefficients, FrictionLaw):
     mu_s: float = 1.0
     mu_k: float = 0.7
     v_S: float = 3.0
@@ -36,18 +36,6 @@ class Velocity(FrictionLaw):
     )  # fmt: skip
     KIND = VELOCITY
     SPEED = True
-
-    def __post_init__(self) -> None:
-        check_params(self)
-        if self.mu_k > self.mu_s:
-            raise ValueError(
-                f"tyre.friction.mu_k = {self.mu_k!r} is out of range; valid range: "
-                f"0 < mu_k <= mu_s = {self.mu_s!r}"
-            )
-
-    @property
-    def mu_static(self) -> float:
-        return self.mu_s
 
     @property
     def mu_min(self) -> float:
