@@ -67,3 +67,17 @@ def test_readme_starts_with_the_two_commands():
     assert '".[test]"' in lines[1] and lines[1].rstrip().endswith("pytest")
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert "venv" in ci and 'pip install ".[test]"' in ci and "\npytest" in ci
+
+
+def test_every_package_is_installed():
+    """A non-editable install takes only the packages listed in pyproject.toml: every folder of
+    patchviz with an __init__.py must be there (a missing one installs a broken patchviz)."""
+    root = ROOT
+    meta = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))
+    listed = set(meta["tool"]["setuptools"]["packages"])
+    found = {
+        ".".join(p.parent.relative_to(root).parts)
+        for p in (root / "patchviz").rglob("__init__.py")
+        if "__pycache__" not in p.parts
+    }
+    assert found <= listed, f"packages missing from pyproject.toml: {sorted(found - listed)}"
