@@ -48,7 +48,9 @@ STEPS = [(name, i) for name in NAMES for i in range(1, _step_count(name) + 1)]
 # ------------------------------------------------------------------------ the shipped lessons
 def test_shipped_lessons_cover_the_chapters():
     assert FILES, "no lessons in presets/lessons"
-    assert lessons.shipped_lesson_dir().resolve() == LESSON_DIR.resolve()
+    # the installed lessons are the source tree's (an editable or a regular install)
+    shipped = {p.name: p.read_bytes() for p in lessons.shipped_lesson_dir().glob("*.toml")}
+    assert shipped == {p.name: p.read_bytes() for p in LESSON_DIR.glob("*.toml")}
     listed = list_lessons()
     assert [n for n, _ in listed] == sorted(NAMES, key=lambda n: (load_lesson(n).chapter, n))
     chapters = {}
