@@ -118,8 +118,22 @@ def solve(
     scn = _coerce(scenario)
     _check_theory(scn)
     s = scn.slip
-    res = _route(scn, s.sigma_x, s.sigma_y, s.phi, method or scn.solve.method, fields, phi_gamma=s.phi_gamma)
+    m = method or scn.solve.method
+    res = _route(scn, s.sigma_x, s.sigma_y, s.phi, m, fields, phi_gamma=s.phi_gamma)
     _check_finite(res)
+    t = scn.tyre
+    if abs(float(res.Fy)) <= 1e-12 * t.Fz and abs(float(res.Mz)) <= 1e-12 * t.Fz * t.a:
+        # zero lateral force and moment: the trail −Mz/Fy (3.17) is its limit as σy → 0, from a
+        # point a millionth of the critical slip away (the same route), not a misleading 0
+        eps = 1e-4 * (t.sigma_cr if math.isfinite(t.sigma_cr) else 0.3)
+
+        def tp(d: float) -> float:
+            near = _route(scn, s.sigma_x, s.sigma_y + d, s.phi, m, False, phi_gamma=s.phi_gamma)
+            return -(float(near.Mz) - float(res.Mz)) / (float(near.Fy) - float(res.Fy))
+
+        limit = 2.0 * tp(eps) - tp(2.0 * eps)  # tp(ε) = tp(0) + cε + O(ε²): Richardson
+        if math.isfinite(limit):
+            res = replace(res, trail_limit=limit)
     return res
 
 

@@ -125,3 +125,18 @@ def test_plot_sweeps_shapes_and_book_facts():
     np.testing.assert_allclose(surf.Ft, np.hypot(surf.Fx, surf.Fy))
     pr = sweeps.friction_circle(s, lateral=(0.1,), definition="practical", n=21)
     assert pr.curves[0].at == {"kappa_y": 0.1}
+
+
+def test_the_zero_slip_trail_is_its_limit_not_zero():
+    """At σy = 0 the trail −Mz/Fy (3.17) is 0/0: the solve reports its limit, a/3 on the
+    rectangle ((3.18) with ϕ = 0) and C_Mσy/Cσy on the ellipse (3.16), never 0."""
+    from patchviz.scenario import default_scenario
+
+    s = default_scenario().replace_slip(sigma_y=0.0)
+    r = patchviz.solve(s)
+    assert float(r.Fy) == 0.0 and float(r.trail) == pytest.approx(s.tyre.a / 3.0, rel=1e-7)
+    assert r.to_dict()["trail"] == pytest.approx(s.tyre.a / 3.0, rel=1e-7)
+    e = s.with_tyre(shape="elliptical")
+    assert float(patchviz.solve(e).trail) == pytest.approx(e.tyre.C_M_sigma_y / e.tyre.C_sigma_y, rel=1e-6)
+    n = s.with_solve(method="numerical")  # the numerical route gives the same limit
+    assert float(patchviz.solve(n).trail) == pytest.approx(s.tyre.a / 3.0, rel=1e-3)

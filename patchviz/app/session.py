@@ -145,6 +145,15 @@ class _NullHandle:
         pass
 
 
+def _trail(r: Any) -> str:
+    """The pneumatic trail for the readout (3.17): its limit where Fy = 0, or "–" where it has
+    none (no lateral force but a moment: the trail is not defined)."""
+    fy = abs(float(np.asarray(r.Fy)))
+    if fy <= 1e-12 * r.params.Fz and getattr(r, "trail_limit", None) is None:
+        return "–"
+    return _fmt(float(r.trail) * 1000.0, "mm", 3)
+
+
 def _coarse(scn: Scenario, grid: tuple[int, int]) -> Scenario:
     n_xi, n_eta = scn.solve.grid
     if n_xi <= grid[0] and n_eta <= grid[1]:
@@ -637,7 +646,7 @@ class ClientSession:
             ("Fx", _fmt(float(r.Fx), "N")), ("Fy", _fmt(float(r.Fy), "N")), ("Mz", _fmt(float(r.Mz), "N·m")),
             ("Ft/μFz", _fmt(float(r.Ft_over_muFz), "", 3)),
             ("adhesion", f"{100 * float(r.adhesion_fraction):.1f} % of area"),
-            ("trail tp", _fmt(float(r.trail) * 1000.0, "mm", 3)),
+            ("trail tp", _trail(r)),
         ]  # fmt: skip
         more = [
             ("λad (centre)", _fmt(float(r.adhesion_length()) * 1000.0, "mm", 3)),

@@ -95,6 +95,7 @@ class SteadyResult:
     travel: np.ndarray | None = None  # exact theory: Σ, distance travelled since entry (5.17a), m
     notes: tuple[str, ...] = ()  # what the solver had to decide (e.g. a closed form not applicable)
     My: float = 0.0  # rolling-resistance moment Fz·x_p of the pressure's centre of pressure, N·m
+    trail_limit: float | None = None  # −Mz/Fy as Fy → 0 at a point where Fy = Mz = 0 (m; None: not known)
 
     @property
     def Ft(self) -> np.ndarray:
@@ -109,10 +110,13 @@ class SteadyResult:
 
     @property
     def trail(self) -> np.ndarray:
-        """Pneumatic trail tp = −Mz/Fy, m (3.17); 0 where Fy = 0."""
+        """Pneumatic trail tp = −Mz/Fy, m (3.17). Where Fy = 0 it is the limit ``trail_limit``
+        when the solver has it (at zero lateral slip: C_Mσy/Cσy, a/3 on the rectangle (3.18)),
+        else 0 (a sweep, or full sliding)."""
         fy = np.asarray(self.Fy, dtype=float)
+        zero = 0.0 if self.trail_limit is None else float(self.trail_limit)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(np.abs(fy) > 1e-12 * self.params.Fz, -np.asarray(self.Mz) / fy, 0.0)
+            t = np.where(np.abs(fy) > 1e-12 * self.params.Fz, -np.asarray(self.Mz) / fy, zero)
         return t
 
     def adhesion_length(self) -> np.ndarray:
