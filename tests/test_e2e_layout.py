@@ -119,3 +119,18 @@ def test_arrow_keys_on_a_focused_slider_leave_the_camera(tab):
     time.sleep(1.0)
     cam1 = tuple(round(v, 6) for v in session.client.camera.position)
     assert cam1 == cam0, f"the camera moved: {cam0} -> {cam1}"
+
+
+def test_every_slider_and_input_is_named(tab):
+    """Slider handles and text inputs carry their control's label (aria-label), e.g. for a
+    screen reader; "Name for saving" is linked to its input."""
+    page, _ = tab
+    assert _wait(lambda: page.locator("[role=slider]:not([aria-label])").count() == 0, 10.0)
+    names = page.eval_on_selector_all("[role=slider]", "els => els.map(e => e.getAttribute('aria-label'))")
+    assert names and all(n and n.strip() for n in names), names
+    assert "σy lateral (-)" in names and "μ friction (-)" in names
+    page.get_by_role("tab", name="Presets").click()
+    assert _wait(lambda: page.locator('input[aria-label="Name for saving"]').count() == 1, 10.0)
+    label = page.locator("label", has_text="Name for saving").first
+    assert page.locator(f'[id="{label.get_attribute("for")}"]').evaluate("e => e.tagName") == "INPUT"
+    page.get_by_role("tab", name="Explore").click()

@@ -73,7 +73,17 @@ EQUATION_DIR = Path(__file__).resolve().parents[1] / "static" / "equations"
 _KEY_SCOPE_JS = (
     "if(!window.__pvKeys){window.__pvKeys=1;document.body.addEventListener('keydown',function(e){"
     "var t=e.target;if(e.key&&e.key.indexOf('Arrow')===0&&t&&t.closest&&"
-    "t.closest('[role=slider],[role=combobox],[role=tab],input,textarea,select'))e.stopPropagation();});}"
+    "t.closest('[role=slider],[role=combobox],[role=tab],input,textarea,select'))e.stopPropagation();});"
+    # every slider handle and input is named after its label (screen readers; viser leaves them
+    # unnamed): the label's for= names the control's box, whose parent holds its widgets
+    "var pvLab=function(){var ls=document.querySelectorAll('label[for]');for(var i=0;i<ls.length;i++){"
+    "var l=ls[i],el=document.getElementById(l.htmlFor),p=l.parentElement;"
+    "var box=el?(el.parentElement||el):(p&&p.parentElement&&p.parentElement.parentElement);if(!box)continue;"
+    "var w=box.querySelectorAll('[role=slider],input,textarea');var tx=(l.textContent||'').trim();"
+    "for(var j=0;j<w.length;j++){if(!w[j].getAttribute('aria-label'))w[j].setAttribute('aria-label',tx);"
+    "if(!el&&j===0){if(w[j].id)l.htmlFor=w[j].id;else w[j].id=l.htmlFor;}}}};"
+    "new MutationObserver(function(){clearTimeout(window.__pvT);window.__pvT=setTimeout(pvLab,150);})"
+    ".observe(document.body,{childList:true,subtree:true});pvLab();}"
 )
 # the presenter mode: every text of the panels larger (Mantine sizes in rem follow the root font)
 PRESENTER_CSS = "<style>html{font-size:18px}</style>"
