@@ -75,6 +75,17 @@ _HEADER_CELL = re.compile(r"\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*")
 _CONVENTION_LINE = re.compile(r"#\s*convention\s*[:=]\s*(\S*)\s*$", re.I)
 
 
+def cell_number(name: str, ln: int, col: str, cell: str) -> float:
+    """The finite number in one CSV cell; a ValueError naming the file, the line and the column."""
+    try:
+        v = float(cell)
+    except ValueError:
+        raise ValueError(f"{name}: line {ln}: {col} = {cell.strip()!r} is not a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name}: line {ln}: {col} = {cell.strip()!r} is not a finite number")
+    return v
+
+
 def _unit_key(name: str, unit: str) -> str:
     u = unit.strip().lower()
     if name == "Mz":
@@ -353,13 +364,7 @@ def parse_measurements(text: str, name: str = "<csv>", convention: str | None = 
             )
         row = []
         for (col, factor), cell in zip(header, cells):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise ValueError(f"{name}: line {ln}: {col} = {cell.strip()!r} is not a number") from None
-            if not math.isfinite(v):
-                raise ValueError(f"{name}: line {ln}: {col} = {cell.strip()!r} is not a finite number")
-            row.append(v * factor)
+            row.append(cell_number(name, ln, col, cell) * factor)
         rows.append(row)
     if header is None:
         raise ValueError(f"{name}: empty file; valid: a header 'name [unit], ...' and one row per point")

@@ -89,6 +89,15 @@ def _finite(*arrays: np.ndarray) -> None:
             raise ValueError("overlay: non-finite values in a curve; check the scenario and the data")
 
 
+def _brush_circle(scn: Scenario, alphas: np.ndarray, kappa: np.ndarray) -> list[Series]:
+    """The brush tyre's friction circle (Fig. 3.4): Fy against Fx over κx at each slip angle α."""
+    fc = api.sweep(scn, alpha_deg=alphas, kappa_x=kappa)
+    return [
+        Series(f"brush, α = {a:g} deg", np.asarray(fc.Fx[i], float), np.asarray(fc.Fy[i], float), "line", i)
+        for i, a in enumerate(alphas)
+    ]
+
+
 def overlay(scenario: Scenario, data: TyreData, Fz: float | None = None, n: int = 121) -> Overlay:
     """The overlay data of ``data`` beside ``scenario`` at load ``Fz`` (default the scenario's;
     a [load] section is followed), curves of ``n`` points (see the module docstring)."""
@@ -172,35 +181,16 @@ def overlay(scenario: Scenario, data: TyreData, Fz: float | None = None, n: int 
     if np.any(comb):
         comb = ~pure_long & P["has_Fx"].astype(bool) & P["has_Fy"].astype(bool)  # the α = const curves
         alphas = np.unique(np.round(np.rad2deg(P["alpha"][comb]), 3))[:6]
-        fc = api.sweep(scn, alpha_deg=alphas, kappa_x=kap)
-        series = []
-        for i, a in enumerate(alphas):
-            series.append(
-                Series(
-                    f"brush, α = {a:g} deg",
-                    np.asarray(fc.Fx[i], float),
-                    np.asarray(fc.Fy[i], float),
-                    "line",
-                    i,
-                )
-            )
+        series = _brush_circle(scn, alphas, kap)
         series.append(Series(f"data ({src})", P["Fx"][comb], P["Fy"][comb], "points", len(alphas)))
         title = "Friction circle: Fy against Fx" + where
         plots.append(OverlayPlot("friction_circle", title, "Fx (N)", "Fy (N)", tuple(series)))
     elif data.mf is not None and {"Fx", "Fy"} <= set(data.channels):
         alphas = np.array(MF_CIRCLE_ALPHAS_DEG)
-        fc = api.sweep(scn, alpha_deg=alphas, kappa_x=kap)
+        brush = _brush_circle(scn, alphas, kap)
         series = []
-        for i, a in enumerate(alphas):
-            series.append(
-                Series(
-                    f"brush, α = {a:g} deg",
-                    np.asarray(fc.Fx[i], float),
-                    np.asarray(fc.Fy[i], float),
-                    "line",
-                    i,
-                )
-            )
+        for i, a in enumerate(alphas):  # each slip angle: the brush curve, then the MF's
+            series.append(brush[i])
             m = data.mf.book(kap, np.full_like(kap, np.deg2rad(a)), np.full_like(kap, fz))
             series.append(Series(f"Magic Formula, α = {a:g} deg", m["Fx"], m["Fy"], "dashed", i))
         title = "Friction circle: Fy against Fx" + where

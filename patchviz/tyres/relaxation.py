@@ -31,7 +31,7 @@ from scipy.optimize import least_squares
 from ..scenario import Scenario, decode_limited_text, read_limited_bytes
 from .conventions import check_convention, to_book
 from .fit import Z95, ChannelResidual, _covariance
-from .measurements import _CONVENTION_LINE, _HEADER_CELL
+from .measurements import _CONVENTION_LINE, _HEADER_CELL, cell_number
 
 _TRANSIENT_UNITS = {"s": {"m": 1.0}, "t": {"s": 1.0}, "v": {"m/s": 1.0, "km/h": 1 / 3.6},
                     "fx": {"n": 1.0, "kn": 1e3}, "fy": {"n": 1.0, "kn": 1e3}}  # fmt: skip
@@ -118,13 +118,7 @@ def parse_transient(text: str, name: str = "<csv>", convention: str | None = Non
             if f is None:
                 row.append(0.0)
                 continue
-            try:
-                v = float(cell)
-            except ValueError:
-                raise ValueError(f"{name}: line {ln}: {col} = {cell.strip()!r} is not a number") from None
-            if not math.isfinite(v):
-                raise ValueError(f"{name}: line {ln}: {col} = {cell.strip()!r} is not a finite number")
-            row.append(v * f)
+            row.append(cell_number(name, ln, col, cell) * f)
         rows.append(row)
     if header is None:
         raise ValueError(f"{name}: empty file")
