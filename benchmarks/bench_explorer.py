@@ -19,8 +19,8 @@ thread, the whole websocket message (one viser window of messages, before zstd/m
 that, once applied to the client's state model, made the condition true; the clock starts just
 before the client sends the ``GuiUpdateMessage``. The conditions:
 
-* scene received: the "/patch/surface" node has been created again (a new ``GlbMessage``, which
-  viser sends for every per-vertex-coloured mesh update) since the update was sent; for the rest
+* scene received: the "/patch/surface" node has a new GLB (its ``glb_data``, which the session
+  sends for every per-vertex-coloured mesh update) since the update was sent; for the rest
   path it is the second such message (the script warns unless its GLB has the full grid's
   (n_eta + 2)(n_xi + 1) vertices, and the coarse one the coarse grid's);
 * plots received: every visible uPlot has received a ``GuiUpdateMessage`` with new ``data`` since
@@ -33,9 +33,11 @@ Bytes per update: everything received between one update being sent and the next
 one: until the server has been quiet for 0.5 s). Server-side render time: the session's worker
 calls ``ClientSession._render`` through ``worker._render``, which this script wraps with a timer
 (and wraps the solve, scene build, plot sweeps and scene/plot writes inside it, to split it up).
-The clocks of both processes are ``time.perf_counter`` (``CLOCK_MONOTONIC`` on Linux), so
-send -> render start, the render itself and server send -> client receipt can be split even
-with the server in a child process. The browser additionally throttles slider input to one
+"render thread CPU" is ``time.thread_time`` over the same render: the CPU the render itself
+took, which other processes on the machine barely disturb (compare old and new code by it when
+the machine is busy). The clocks of both processes are ``time.perf_counter``
+(``CLOCK_MONOTONIC`` on Linux), so send -> render start, the render itself and server send ->
+client receipt can be split even with the server in a child process. The browser additionally throttles slider input to one
 message per 50 ms and needs its own time to draw a frame; neither is included.
 
 Run:  python benchmarks/bench_explorer.py --updates 200 --interval 0.0 --grid 100 40
@@ -115,6 +117,7 @@ class RenderProbe:
             self._current = rec
             prof = self.profilers[bool(coarse)] if self.profilers and self.profiling else None
             rec["t0"] = time.perf_counter()
+            rec["cpu0"] = time.thread_time()
             try:
                 if prof is not None:
                     prof.enable()
@@ -125,6 +128,7 @@ class RenderProbe:
                         prof.disable()
             finally:
                 rec["t1"] = time.perf_counter()
+                rec["cpu1"] = time.thread_time()
                 self._current = None
                 with self._lock:
                     self.records.append(rec)
@@ -176,13 +180,14 @@ class RenderProbe:
             return [dict(r) for r in self.records]
 
     def profile_text(self, top: int = 18) -> str:
+        sort = os.environ.get("BENCH_PROFILE_SORT", "cumulative")  # or "tottime"
         out = io.StringIO()
         if not self.profilers:
             return ""
         for coarse, prof in self.profilers.items():
-            out.write(f"\n--- cProfile of the {'coarse' if coarse else 'full'} renders (cumulative) ---\n")
+            out.write(f"\n--- cProfile of the {'coarse' if coarse else 'full'} renders ({sort}) ---\n")
             try:
-                pstats.Stats(prof, stream=out).strip_dirs().sort_stats("cumulative").print_stats(top)
+                pstats.Stats(prof, stream=out).strip_dirs().sort_stats(sort).print_stats(top)
             except TypeError:  # no calls recorded
                 out.write("(no renders)\n")
         return out.getvalue()
@@ -353,7 +358,7 @@ class Probe:
 
     def surface_index(self) -> int:
         node = self.c.scene_node(SURFACE)
-        return -1 if node is None else node.message_index
+        return -1 if node is None else node.update_index
 
     def plot_data(self) -> list[Any]:
         return [self.c.gui(u).props.get("data") for u in self.plot_uuids]
@@ -613,6 +618,12 @@ def report(res: dict[str, Any]) -> str:
     )
     r_re = res["rest_renders"]
     lines.append(percentile_row("  server render (coarse)", [r["t1"] - r["t0"] for r in r_re if r["coarse"]]))
+    lines.append(
+        percentile_row("  render thread CPU (coarse)", [r["cpu1"] - r["cpu0"] for r in r_in if r["coarse"]])
+    )
+    lines.append(
+        percentile_row("  render thread CPU (full)", [r["cpu1"] - r["cpu0"] for r in r_re if not r["coarse"]])
+    )
     lines.append(
         percentile_row("  server render (full)", [r["t1"] - r["t0"] for r in r_re if not r["coarse"]])
     )

@@ -330,6 +330,7 @@ class ExplorerServer:
         self.guards: dict[int, InputGuard] = {}
         self.refused_full = 0
         self._disconnects = 0
+        self._build_lock = threading.Lock()  # held while a new tab's session and GUI are built
         self._stop = threading.Event()
         self._watch = threading.Thread(target=self._watch_busy, daemon=True, name="patchviz-busy")
         self._watch.start()
@@ -359,7 +360,12 @@ class ExplorerServer:
             )
             return
         try:
-            session = ClientSession(self, client, self.scenario)
+            # one tab's GUI is built at a time: a dozen tabs that connect together would
+            # otherwise each take the interpreter in turn with the tabs already drawing, whose
+            # frames then wait for all of them (a "join storm"); built one after the other, a
+            # drawing tab shares the interpreter with one builder only
+            with self._build_lock:
+                session = ClientSession(self, client, self.scenario)
         except Exception:
             with self._lock:
                 self.guards.pop(client.client_id, None)

@@ -191,7 +191,7 @@ class ClientSession:
         self._busy_shown = False
         self._closed = False
         # the render worker's own (see the module docstring)
-        self.writer = SceneWriter(client.scene)
+        self.writer = SceneWriter(client.scene, glb_in_place=True)
         self.cache = SweepCache()
         self._last_plot_time = 0.0
         self._last_static_key: Any = None

@@ -86,10 +86,25 @@ def _slips(*values: Any) -> tuple[np.ndarray, ...]:
     return tuple(np.array(a, dtype=float) for a in np.broadcast_arrays(*arrs))
 
 
+_CHECKED: dict[tuple[TyreParams, int], tuple[PatchGrid, np.ndarray | None]] = {}
+"""(params, id(grid)) -> (grid, node pressure or None): grids already checked against their
+params, and their exact node pressure (read-only). A slider that moves a slip meets the same
+params and the same (cached) grid every frame; the grid is kept so that its id stays its own."""
+
+
+def _remember(params: TyreParams, grid: PatchGrid, qz: np.ndarray | None) -> None:
+    if len(_CHECKED) >= 64:
+        _CHECKED.clear()
+    _CHECKED[(params, id(grid))] = (grid, qz)
+
+
 def _check_grid(params: TyreParams, grid: PatchGrid | None) -> PatchGrid | None:
     """The grid must cover ``params``' patch (shape, a, b; a single row for the thin tyre)."""
     if grid is None:
         return None
+    hit = _CHECKED.get((params, id(grid)))
+    if hit is not None and hit[0] is grid:
+        return grid
     if not isinstance(grid, PatchGrid):
         raise ValueError(f"grid = {grid!r} is not a PatchGrid (build it with make_grid(params, n_xi, n_eta))")
     if params.thin and grid.n_eta != 1:
@@ -101,6 +116,7 @@ def _check_grid(params: TyreParams, grid: PatchGrid | None) -> PatchGrid | None:
         and math.isclose(float(grid.width.sum()), 2.0 * params.b, rel_tol=1e-12)
     ):
         raise ValueError("grid does not match params (patch shape, a or b): build it with make_grid(params)")
+    _remember(params, grid, None)
     return grid
 
 
@@ -111,9 +127,18 @@ def _node_pressure(params: TyreParams, grid: PatchGrid) -> np.ndarray:
     (``grid.qz``, scaled by 1 + O(h²) for the numerical solver), so that they satisfy the friction
     law (2.2) and the continuity at the sliding edges exactly.
     """
+    hit = _CHECKED.get((params, id(grid)))
+    if hit is not None and hit[0] is grid and hit[1] is not None:
+        return hit[1]
     if params.thin:
-        return pressure.qz_line(params, grid.xi)
-    return pressure.qz(params, grid.xi, grid.eta[:, None])
+        qz = pressure.qz_line(params, grid.xi)
+    else:
+        qz = pressure.qz(params, grid.xi, grid.eta[:, None])
+    qz = np.array(qz, dtype=float)
+    qz.flags.writeable = False  # shared by every result on this grid
+    _check_grid(params, grid)
+    _remember(params, grid, qz)
+    return qz
 
 
 def _wants_fields(grid: PatchGrid | None, *slips: np.ndarray) -> bool:

@@ -8,10 +8,11 @@ What it sends. A node keeps its handle between frames and only what changed is s
 
 - one-colour meshes update their vertices in place (the faces, colour and opacity are the
   node's signature; a new signature replaces the node);
-- per-vertex-coloured meshes are sent as a binary glTF (viser has no in-place update for
-  them); the GLB is assembled here from the vertex, colour and index arrays with the index
-  buffer cached while the faces stay the same (the topology of a surface does not change while
-  a slider moves), which costs a fraction of a trimesh export;
+- per-vertex-coloured meshes are sent as a binary glTF, either as a new ``glb_data`` of the
+  node (the live view; the client re-parses it) or as a new node (the playback); the GLB is assembled
+  here from the vertex, colour and index arrays with the index buffer cached while the faces
+  stay the same (the topology of a surface does not change while a slider moves), which
+  costs a fraction of a trimesh export;
 - line segments and labels update their points, colours, thickness, text and position in
   place, each only when it differs from what was last sent;
 - nodes under ``prefix`` that the new scene no longer has are removed.
@@ -30,11 +31,36 @@ import numpy as np
 
 from ..viz.scene import MeshItem, SceneData
 
+try:  # the message that carries changed node properties (viser's own setters send it too)
+    from viser._messages import SceneNodeUpdateMessage as _NodeUpdate
+except ImportError:  # pragma: no cover - another viser layout: the plain setters are used
+    _NodeUpdate = None
+
 _GLB_MAGIC = 0x46546C67  # "glTF"
 _JSON_CHUNK = 0x4E4F534A
 _BIN_CHUNK = 0x004E4942
 _FLOAT, _UBYTE, _UINT = 5126, 5121, 5125
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
+
+
+def set_props(handle: Any, **props: Any) -> None:
+    """Assign scene-node properties in one update message.
+
+    The values must already have the dtypes of the node's props (float32 points, uint8
+    colours, str, float) and must not be modified afterwards (the writer builds new arrays every
+    frame): viser's generic setter would cast, compare and copy each array and send one
+    message per property, which costs more than building the frame's lines. Falls back to the
+    plain setters when the handle does not look as expected."""
+    impl = getattr(handle, "_impl", None)
+    node_props = getattr(impl, "props", None)
+    api = getattr(impl, "api", None)
+    if _NodeUpdate is None or node_props is None or api is None or getattr(impl, "removed", False):
+        for k, v in props.items():
+            setattr(handle, k, v)
+        return
+    for k, v in props.items():
+        setattr(node_props, k, v)
+    api._queue_scene_message(_NodeUpdate(impl.name, dict(props)))
 
 
 def _pad4(b: bytes, fill: bytes = b"\x00") -> bytes:
@@ -98,8 +124,12 @@ def mesh_glb(
 class SceneWriter:
     """Writes scenes into one viser scene API (``client.scene`` or a server's ``scene``)."""
 
-    def __init__(self, scene_api: Any):
+    def __init__(self, scene_api: Any, glb_in_place: bool = False):
+        """``glb_in_place``: update a per-vertex-coloured mesh by sending its node a new
+        ``glb_data`` (the live view: no remove and re-create per frame) instead of replacing the
+        node (the offline playback, whose recorded frames each create their surface)."""
         self.api = scene_api
+        self.glb_in_place = glb_in_place
         self._nodes: dict[str, tuple[Any, str, Any]] = {}  # name -> (handle, kind, signature)
         self._sent: dict[str, Any] = {}  # name -> the last values sent (skip unchanged ones)
         self._index: dict[str, tuple[np.ndarray, bytes]] = {}  # name -> (faces, as uint32 bytes)
@@ -129,6 +159,13 @@ class SceneWriter:
         old = self._nodes.get(name)
         if m.vertex_colors is not None:
             glb = mesh_glb(m.vertices, m.faces, m.vertex_colors, self._index_bytes(name, m.faces))
+            if old is not None and old[1] == "glb" and self.glb_in_place:
+                if self._sent.get(name) != glb:  # else: the same surface as the last frame
+                    # the client re-parses a node's GLB when its data changes, so the node
+                    # stays and only its data is sent (no remove and re-create bookkeeping)
+                    set_props(old[0], glb_data=glb)
+                    self._sent[name] = glb
+                return
             if old is not None and old[1] == "glb" and self._sent.get(name) == glb:
                 return  # the same surface as the last frame
             if old is not None:
@@ -141,7 +178,7 @@ class SceneWriter:
         if old is not None and old[1] == "simple" and old[2] == sig:
             last = self._sent.get(name)
             if last is None or not np.array_equal(last, m.vertices):
-                old[0].vertices = m.vertices
+                set_props(old[0], vertices=m.vertices)
                 self._sent[name] = m.vertices
             return
         if old is not None:
@@ -166,14 +203,17 @@ class SceneWriter:
             if old is not None and old[1] == "lines":  # update in place: no new handle
                 handle = old[0]
                 last = self._sent.get(name)
+                changed: dict[str, Any] = {}
                 if last is None or not np.array_equal(last[0], ln.points):
-                    handle.points = ln.points
+                    changed["points"] = ln.points
                 if last is None or not np.array_equal(last[1], ln.colors):
-                    handle.colors = ln.colors
-                self._sent[name] = (ln.points, ln.colors)
+                    changed["colors"] = ln.colors
                 if old[2] != ln.thickness:
-                    handle.thickness = ln.thickness
+                    changed["thickness"] = float(ln.thickness)
                     self._nodes[name] = (handle, "lines", ln.thickness)
+                if changed:
+                    set_props(handle, **changed)
+                self._sent[name] = (ln.points, ln.colors)
                 continue
             if old is not None:
                 old[0].remove()
@@ -188,7 +228,7 @@ class SceneWriter:
             pos = tuple(float(c) for c in lb.position)
             if old is not None and old[1] == "label":
                 if old[2] != lb.text:
-                    old[0].text = lb.text
+                    set_props(old[0], text=lb.text)
                     self._nodes[name] = (old[0], "label", lb.text)
                 if self._sent.get(name) != pos:
                     old[0].position = pos

@@ -182,6 +182,15 @@ def _lut(name: str) -> np.ndarray:
     return lut
 
 
+@functools.cache
+def _region_lut(sliding: str, adhesion: str, alpha: int) -> np.ndarray:
+    """The tables of ``sliding`` and ``adhesion`` stacked, RGBA with ``alpha``, read-only."""
+    rgb = np.concatenate([_lut(sliding), _lut(adhesion)])
+    out = np.concatenate([rgb, np.full((rgb.shape[0], 1), alpha, dtype=np.uint8)], axis=1)
+    out.setflags(write=False)
+    return out
+
+
 def lightness(rgb: object) -> np.ndarray:
     """CIE L* (0-100) of uint8 sRGB colours (..., 3)."""
     c = np.asarray(rgb, dtype=float)[..., :3] / 255.0
@@ -223,9 +232,10 @@ def region_colors(
         t = (v - lo) / (hi - lo) if hi > lo else np.zeros(v.shape)
         t = np.nan_to_num(t, nan=0.0)
         names = ("adhesion", "sliding")
-    rgb = np.where(adh[..., None], cmap(names[0], t), cmap(names[1], t))
-    a = np.full(v.shape + (1,), int(np.clip(alpha, 0, 255)), dtype=np.uint8)
-    return np.concatenate([rgb.astype(np.uint8), a], axis=-1)
+    # one lookup in the two maps' tables stacked (sliding first, then adhesion), as cmap samples
+    idx = np.rint(np.clip(t, 0.0, 1.0) * (_LUT_SIZE - 1)).astype(np.intp)
+    idx += adh * _LUT_SIZE
+    return _region_lut(names[1], names[0], int(np.clip(alpha, 0, 255)))[idx]
 
 
 def colorbar_image(map_names: Sequence[str], width: int = 256, height: int = 24) -> np.ndarray:

@@ -171,6 +171,11 @@ class DisplayOptions:
 
 # ---------------------------------------------------------------------- scene items
 def _finite(name: str, arr: np.ndarray) -> None:
+    # a finite sum means every entry is finite (a NaN or an infinity makes the sum NaN or
+    # infinite); one reduction is cheaper than an isfinite mask, and an overflowing sum of
+    # finite entries falls through to the exact test
+    if arr.size and math.isfinite(np.add.reduce(arr, axis=None)):
+        return
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} has non-finite entries; scene arrays must be finite")
 
@@ -372,8 +377,46 @@ class _Padded:
     def mask(self, m: np.ndarray) -> np.ndarray:
         return np.asarray(m, dtype=bool)[self.src]
 
+    @functools.cached_property
+    def base_vertices(self) -> np.ndarray:
+        """The padded nodes in scene coordinates at Z = 0, (V, 3), read-only."""
+        v = book_to_scene(self.x, self.y, 0.0).reshape(-1, 3)
+        v.flags.writeable = False
+        return v
+
+    @functools.cached_property
+    def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What :func:`_height_at` interpolates with: the rows' y, each row's ascending x shifted
+        by r·L (L > any row's span) and concatenated, and the rows' x range and shift."""
+        xr = self.x[:, ::-1]  # ascending x per row
+        lo, hi = xr[:, 0].copy(), xr[:, -1].copy()
+        L = float(np.max(hi - lo)) + 1.0
+        shift = np.arange(xr.shape[0]) * L
+        xs = (xr - lo[:, None] + shift[:, None]).ravel()
+        return self.y[:, 0].copy(), xs, lo, hi, shift
+
+
+_PADDED: dict[tuple[Any, ...], tuple[Any, _Padded]] = {}  # (id(grid), b, shape) -> (grid, pad)
+
 
 def _padded(result: SteadyResult) -> _Padded:
+    """The padded grid of ``result``, cached per patch grid (the grids are cached themselves, so
+    a slider that moves a slip meets the same grid every frame)."""
+    f = _single_fields(result)
+    p = result.params
+    grid = result.grid
+    key = (id(grid), p.b, p.shape, p.thin, np.shape(f.x))
+    hit = _PADDED.get(key)
+    if hit is not None and hit[0] is grid:
+        return hit[1]
+    pad = _padded_uncached(result)
+    if len(_PADDED) >= 32:
+        _PADDED.clear()
+    _PADDED[key] = (grid, pad)
+    return pad
+
+
+def _padded_uncached(result: SteadyResult) -> _Padded:
     f = _single_fields(result)
     p = result.params
     x = np.asarray(f.x, dtype=float)
@@ -412,7 +455,7 @@ def _grid_faces_uncached(n_rows: int, n: int) -> np.ndarray:
 
 
 def _surface_mesh(pad: _Padded, heights: np.ndarray, **kw: Any) -> MeshItem:
-    verts = book_to_scene(pad.x, pad.y, 0.0).reshape(-1, 3)
+    verts = np.array(pad.base_vertices, dtype=np.float32)
     verts[:, 2] = heights.ravel()
     if kw.get("vertex_colors") is not None:
         kw["vertex_colors"] = np.asarray(kw["vertex_colors"]).reshape(-1, 4)
@@ -423,24 +466,20 @@ def _height_at(pad: _Padded, heights: np.ndarray, x: np.ndarray, y: np.ndarray) 
     """Surface height at book points (x, y): linear in x along the padded rows, then in y."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
-    rows_y = pad.y[:, 0]
-    j = np.clip(np.searchsorted(rows_y, y), 1, len(rows_y) - 1)
     # every row at once: row r's ascending x shifted by r·L (L > any row's span), so one
     # np.interp over the concatenated rows interpolates each point along its own row
-    xr = pad.x[:, ::-1]  # ascending x per row
-    lo, hi = xr[:, 0], xr[:, -1]
-    L = float(np.max(hi - lo)) + 1.0
-    shift = np.arange(xr.shape[0]) * L
-    xs = (xr - lo[:, None] + shift[:, None]).ravel()
-    hs = heights[:, ::-1].ravel()
-    h = np.empty((2, x.size))
-    for side, rows in enumerate((j - 1, j)):
-        q = np.clip(x, lo[rows], hi[rows]) - lo[rows] + shift[rows]
-        h[side] = np.interp(q, xs, hs)
+    rows_y, xs, lo, hi, shift = pad.rows
+    j = np.searchsorted(rows_y, y).clip(1, len(rows_y) - 1)
+    rows = np.concatenate([j - 1, j])  # the rows below and above each point
+    xx = np.concatenate([x, x])
+    q = np.minimum(np.maximum(xx, lo[rows]), hi[rows]) - lo[rows] + shift[rows]
+    h = np.interp(q, xs, heights[:, ::-1].ravel())
     y0, y1 = rows_y[j - 1], rows_y[j]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = np.where(y1 == y0, 0.0, np.clip((y - y0) / (y1 - y0), 0.0, 1.0))
-    return (1.0 - w) * h[0] + w * h[1]
+    dy = y1 - y0
+    w = ((y - y0) / np.where(dy == 0.0, 1.0, dy)).clip(0.0, 1.0)
+    w[dy == 0.0] = 0.0
+    n = x.size
+    return (1.0 - w) * h[:n] + w * h[n:]
 
 
 def _polyline_segments(pts: np.ndarray) -> np.ndarray:
@@ -735,6 +774,10 @@ def wheel_frame(gamma: float, alpha: float) -> tuple[np.ndarray, np.ndarray, np.
     return h, u, n
 
 
+_RIM_T = np.linspace(0.0, 2.0 * math.pi, 97)
+_RIM_COS, _RIM_SIN = np.cos(_RIM_T), np.sin(_RIM_T)
+
+
 def wheel_items(
     result: SteadyResult,
     gamma: float | None = None,
@@ -781,11 +824,9 @@ def wheel_items(
     R = min(p.Rr, WHEEL_RADIUS_FRAC * p.a)
     h, u, n = wheel_frame(pose.gamma, pose.alpha)
     centre = R * u  # the rim touches the road at O
-    t = np.linspace(0.0, 2.0 * math.pi, 97)
-    rim_book = centre[None, :] + R * (np.cos(t)[:, None] * h[None, :] + np.sin(t)[:, None] * u[None, :])
-    rim = book_to_scene(rim_book[:, 0], rim_book[:, 1], rim_book[:, 2])
-    ends = np.stack([centre - 0.45 * R * n, centre + 0.45 * R * n])
-    axis = book_to_scene(ends[:, 0], ends[:, 1], ends[:, 2])[None]
+    to_scene = np.array([1.0, -1.0, -1.0])  # book (x, y, z) -> scene (x, -y, -z)
+    rim = (centre + R * (_RIM_COS[:, None] * h + _RIM_SIN[:, None] * u)) * to_scene
+    axis = (np.stack([centre - 0.45 * R * n, centre + 0.45 * R * n]) * to_scene)[None]
     lines = {
         "/patch/wheel/rim": LinesItem(
             _polyline_segments(rim), np.array(colors.WHEEL, np.uint8), WHEEL_THICKNESS
@@ -816,6 +857,67 @@ def wheel_items(
 
 
 # ---------------------------------------------------------------------- the patch scene
+@functools.cache
+def _region_legend() -> tuple[tuple[str, str], ...]:
+    return (
+        ("adhesion", _rgb_hex(colors.cmap("adhesion", 0.7))),
+        ("sliding", _rgb_hex(colors.cmap("sliding", 0.7))),
+    )
+
+
+_EDGE_STYLE = {  # kind -> (colour, legend swatch, legend text)
+    "sliding": (colors.SLIDING_EDGE, colors.SLIDING_EDGE_HEX, "sliding edge"),
+    "adhesion": (colors.ADHESION_EDGE, colors.ADHESION_EDGE_HEX, "adhesion edge"),
+    "leading": (colors.LEADING_EDGE, colors.LEADING_EDGE_HEX, "leading edge"),
+    "trailing": (colors.TRAILING_EDGE, colors.TRAILING_EDGE_HEX, "trailing edge"),
+    "travelling": (colors.TRAVELLING_EDGE, colors.TRAVELLING_EDGE_HEX, "travelling edge"),
+}
+_BRISTLE_COLORS = np.array([colors.SLIDING_EDGE, colors.ADHESION_EDGE], dtype=np.uint8)  # by adhesion
+
+
+def _edge_lines(
+    result: SteadyResult, pad: _Padded, heights: np.ndarray, lift: float, highlight: tuple[str, ...]
+) -> tuple[dict[str, LinesItem], list[tuple[str, str]]]:
+    """The edges of ``result`` drawn on the stress surface (lifted by ``lift``), one line node
+    per kind; the heights of every edge point are interpolated in one pass."""
+    grid = result.grid
+    parts: list[tuple[str, np.ndarray]] = []
+    for e in result.edges:
+        if e.kind not in _EDGE_STYLE:
+            continue
+        pts = np.asarray(e.points, dtype=float).reshape(-1, 2)
+        if pts.shape[0] == 0:
+            continue
+        if pts.shape[0] == 1:  # one row: a segment across its strip
+            j = int(np.argmin(np.abs(grid.eta - pts[0, 1])))
+            w = 0.5 * float(grid.width[j])
+            pts = np.array([[pts[0, 0], pts[0, 1] - w], [pts[0, 0], pts[0, 1] + w]])
+        parts.append((e.kind, pts))
+    if not parts:
+        return {}, []
+    allp = np.concatenate([q for _, q in parts])
+    _finite("edge points", allp)
+    sc = book_to_scene(allp[:, 0], allp[:, 1], 0.0)
+    sc[:, 2] = _height_at(pad, heights, allp[:, 0], allp[:, 1]) + lift
+    segs: dict[str, list[np.ndarray]] = {}
+    start = 0
+    for kind, q in parts:
+        seg = sc[start : start + len(q)]
+        start += len(q)
+        segs.setdefault(kind, []).append(np.stack([seg[:-1], seg[1:]], axis=1))
+    lines: dict[str, LinesItem] = {}
+    legend: list[tuple[str, str]] = []
+    for kind in _EDGE_STYLE:  # a fixed order: the legend does not shuffle between frames
+        lst = segs.get(kind)
+        if not lst:
+            continue
+        col, hexcol, text = _EDGE_STYLE[kind]
+        thick = EDGE_THICKNESS * (HIGHLIGHT_GAIN if kind in highlight else 1.0)
+        lines[f"/patch/edges/{kind}"] = LinesItem(np.concatenate(lst), np.array(col, dtype=np.uint8), thick)
+        legend.append((text, hexcol))
+    return lines, legend
+
+
 def build_patch_scene(
     result: SteadyResult,
     opts: DisplayOptions | None = None,
@@ -881,10 +983,7 @@ def build_patch_scene(
     meshes: dict[str, MeshItem] = {}
     lines: dict[str, LinesItem] = {}
     labels: dict[str, LabelItem] = {}
-    legend: list[tuple[str, str]] = [
-        ("adhesion", _rgb_hex(colors.cmap("adhesion", 0.7))),
-        ("sliding", _rgb_hex(colors.cmap("sliding", 0.7))),
-    ]
+    legend: list[tuple[str, str]] = list(_region_legend())
 
     vc = colors.region_colors(vals, pad.mask(adh), vmin, vmax, signed=signed)
     meshes["/patch/surface"] = _surface_mesh(pad, heights, vertex_colors=vc, opacity=opts.surface_opacity)
@@ -915,8 +1014,7 @@ def build_patch_scene(
         ux, uy = np.asarray(f.ux)[sl].ravel(), np.asarray(f.uy)[sl].ravel()
         root = book_to_scene(x, y, -lift)
         tip = book_to_scene(x + mag * ux, y + mag * uy, -lift)
-        adh_s = adh[sl].ravel()[:, None]
-        col = np.where(adh_s, np.array(colors.ADHESION_EDGE), np.array(colors.SLIDING_EDGE))
+        col = _BRISTLE_COLORS[adh[sl].ravel().astype(np.intp)]
         if root.shape[0]:
             lines["/patch/bristles"] = LinesItem(
                 np.stack([root, tip], axis=1), np.repeat(col[:, None, :], 2, axis=1), BRISTLE_THICKNESS
@@ -924,38 +1022,9 @@ def build_patch_scene(
 
     # edges
     if opts.show_edges:
-        grid = result.grid
-        edge_cols = {
-            "sliding": (colors.SLIDING_EDGE, colors.SLIDING_EDGE_HEX, "sliding edge"),
-            "adhesion": (colors.ADHESION_EDGE, colors.ADHESION_EDGE_HEX, "adhesion edge"),
-            "leading": (colors.LEADING_EDGE, colors.LEADING_EDGE_HEX, "leading edge"),
-            "trailing": (colors.TRAILING_EDGE, colors.TRAILING_EDGE_HEX, "trailing edge"),
-            "travelling": (colors.TRAVELLING_EDGE, colors.TRAVELLING_EDGE_HEX, "travelling edge"),
-        }
-        segs: dict[str, list[np.ndarray]] = {k: [] for k in edge_cols}
-        for e in result.edges:
-            if e.kind not in segs:
-                continue
-            pts = np.asarray(e.points, dtype=float).reshape(-1, 2)
-            if pts.shape[0] == 0:
-                continue
-            if pts.shape[0] == 1:  # one row: a segment across its strip
-                j = int(np.argmin(np.abs(grid.eta - pts[0, 1])))
-                w = 0.5 * float(grid.width[j])
-                pts = np.array([[pts[0, 0], pts[0, 1] - w], [pts[0, 0], pts[0, 1] + w]])
-            _finite(f"{e.kind} edge points", pts)
-            z = _height_at(pad, heights, pts[:, 0], pts[:, 1]) + lift
-            sc = book_to_scene(pts[:, 0], pts[:, 1], 0.0)
-            sc[:, 2] = z
-            segs[e.kind].append(_polyline_segments(sc))
-        for kind, lst in segs.items():
-            if lst:
-                arr = np.concatenate(lst)
-                thick = EDGE_THICKNESS * (HIGHLIGHT_GAIN if kind in opts.highlight else 1.0)
-                lines[f"/patch/edges/{kind}"] = LinesItem(
-                    arr, np.array(edge_cols[kind][0], dtype=np.uint8), thick
-                )
-                legend.append((edge_cols[kind][2], edge_cols[kind][1]))
+        el, eleg = _edge_lines(result, pad, heights, lift, opts.highlight)
+        lines.update(el)
+        legend.extend(eleg)
 
     # exact theory (Ch. 5): trajectories, cambering centre, domains
     if opts.show_trajectories:

@@ -291,7 +291,8 @@ class SceneNode:
     wxyz: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0)
     position: tuple[float, ...] = (0.0, 0.0, 0.0)
     visible: bool = True
-    message_index: int = -1
+    message_index: int = -1  # the message that created the node
+    update_index: int = -1  # the last message that created it or changed one of its props
 
     @property
     def kind(self) -> str:
@@ -581,6 +582,7 @@ class ViserTestClient:
                 virtual=bool(msg.get("virtual", False)),
                 props=_shape_props(mtype, dict(msg.get("props") or {})),
                 message_index=index,
+                update_index=index,
             )
         elif mtype == "GuiUpdateMessage":
             self._apply_gui_updates(msg["uuid"], msg["updates"])
@@ -594,7 +596,7 @@ class ViserTestClient:
                 return
             props = dict(node.props)
             props.update(_shape_props(node.type, msg["updates"]))
-            self._scene[key] = dataclasses.replace(node, props=props)
+            self._scene[key] = dataclasses.replace(node, props=props, update_index=index)
         elif mtype in ("SetPositionMessage", "SetOrientationMessage", "SetSceneNodeVisibilityMessage"):
             key = (msg["name"], msg.get("owner", ""))
             node = self._scene.get(key)
