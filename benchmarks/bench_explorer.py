@@ -37,8 +37,9 @@ calls ``ClientSession._render`` through ``worker._render``, which this script wr
 took, which other processes on the machine barely disturb (compare old and new code by it when
 the machine is busy). The clocks of both processes are ``time.perf_counter``
 (``CLOCK_MONOTONIC`` on Linux), so send -> render start, the render itself and server send ->
-client receipt can be split even with the server in a child process. The browser additionally throttles slider input to one
-message per 50 ms and needs its own time to draw a frame; neither is included.
+client receipt can be split even with the server in a child process. The browser additionally
+throttles slider input to one message per 50 ms and needs its own time to draw a frame; neither
+is included.
 
 Run:  python benchmarks/bench_explorer.py --updates 200 --interval 0.0 --grid 100 40
       [--mode inprocess|subprocess|both] [--phi 0] [--profile]
