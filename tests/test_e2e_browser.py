@@ -291,6 +291,10 @@ def test_explorer_in_headless_chromium(tmp_path: Path) -> None:
                 assert s1["distinct"] > 200 and s1["foreground"] > 0.02, (
                     f"3D view blank after the change: {s1}"
                 )
+                # the surface's new GLB replaced the old one in place: it is still drawn
+                assert s1["blue"] > 0.005 and s1["orange"] > 0.005, (
+                    f"stress surface missing after the change: {s1}"
+                )
                 changed = float((np.abs(view1.astype(np.int16) - view0).max(axis=-1) > 24).mean())
                 assert changed > 0.005, f"only {changed:.2%} of the 3D view changed"  # ~3 % here
                 # Typing into the number box must not have moved the camera.

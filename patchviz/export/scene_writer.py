@@ -6,8 +6,8 @@ the messages. Both go through :class:`SceneWriter`, so a frame looks the same in
 
 What it sends. A node keeps its handle between frames and only what changed is sent:
 
-- one-colour meshes update their vertices in place (the faces, colour and opacity are the
-  node's signature; a new signature replaces the node);
+- one-colour meshes update their vertices (and faces, when the grid changes) in place (the
+  colour and opacity are the node's signature; a new signature replaces the node);
 - per-vertex-coloured meshes are sent as a binary glTF, either as a new ``glb_data`` of the
   node (the live view; the client re-parses it) or as a new node (the playback); the GLB is assembled
   here from the vertex, colour and index arrays with the index buffer cached while the faces
@@ -39,7 +39,7 @@ except ImportError:  # pragma: no cover - another viser layout: the plain setter
 _GLB_MAGIC = 0x46546C67  # "glTF"
 _JSON_CHUNK = 0x4E4F534A
 _BIN_CHUNK = 0x004E4942
-_FLOAT, _UBYTE, _UINT = 5126, 5121, 5125
+_FLOAT, _UBYTE, _USHORT, _UINT = 5126, 5121, 5123, 5125
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 
 
@@ -63,6 +63,15 @@ def set_props(handle: Any, **props: Any) -> None:
     api._queue_scene_message(_NodeUpdate(impl.name, dict(props)))
 
 
+_SHORT_MAX = 65535  # vertices a 16-bit index can name
+
+
+def index_buffer(faces: np.ndarray, n_vertices: int) -> bytes:
+    """``faces`` as the GLB's index buffer: little-endian uint16 for at most 65536 vertices,
+    uint32 beyond."""
+    return np.ascontiguousarray(faces, dtype="<u2" if n_vertices <= _SHORT_MAX else "<u4").tobytes()
+
+
 def _pad4(b: bytes, fill: bytes = b"\x00") -> bytes:
     return b + fill * (-len(b) % 4)
 
@@ -74,15 +83,19 @@ def mesh_glb(
     viser's default material), in the coordinates given (viser's scene frame).
 
     ``vertices`` (n, 3) float, ``faces`` (m, 3) int, ``vertex_colors`` (n, 3|4) uint8;
-    ``index_bytes`` is ``faces`` as little-endian uint32 (pass it to reuse a cached buffer)."""
+    ``index_bytes`` is :func:`index_buffer` of ``faces`` (pass it to reuse a cached buffer).
+    The indices are 16-bit when every vertex can be named so (fewer than 65536 vertices, which
+    halves the largest part of a surface's GLB), 32-bit otherwise."""
     v = np.ascontiguousarray(vertices, dtype="<f4")
     c = np.asarray(vertex_colors)
     if c.shape[1] == 3:
         c = np.concatenate([c, np.full((c.shape[0], 1), 255, dtype=np.uint8)], axis=1)
     c = np.ascontiguousarray(c, dtype=np.uint8)
-    idx = index_bytes if index_bytes is not None else np.ascontiguousarray(faces, dtype="<u4").tobytes()
+    idx = index_bytes if index_bytes is not None else index_buffer(faces, v.shape[0])
     vb, cb = v.tobytes(), c.tobytes()
-    n, n_idx = v.shape[0], len(idx) // 4
+    n = v.shape[0]
+    wide = n > _SHORT_MAX
+    n_idx = len(idx) // (4 if wide else 2)
     lo, hi = v.min(axis=0), v.max(axis=0)
     off_c = len(vb)
     off_i = off_c + len(cb)
@@ -104,7 +117,7 @@ def mesh_glb(
             {"bufferView": 0, "componentType": _FLOAT, "count": n, "type": "VEC3",
              "min": [float(x) for x in lo], "max": [float(x) for x in hi]},
             {"bufferView": 1, "componentType": _UBYTE, "normalized": True, "count": n, "type": "VEC4"},
-            {"bufferView": 2, "componentType": _UINT, "count": n_idx, "type": "SCALAR"},
+            {"bufferView": 2, "componentType": _UINT if wide else _USHORT, "count": n_idx, "type": "SCALAR"},
         ],
     }  # fmt: skip
     js = _pad4(json.dumps(gltf, separators=(",", ":")).encode("ascii"), b" ")
@@ -132,7 +145,8 @@ class SceneWriter:
         self.glb_in_place = glb_in_place
         self._nodes: dict[str, tuple[Any, str, Any]] = {}  # name -> (handle, kind, signature)
         self._sent: dict[str, Any] = {}  # name -> the last values sent (skip unchanged ones)
-        self._index: dict[str, tuple[np.ndarray, bytes]] = {}  # name -> (faces, as uint32 bytes)
+        self._index: dict[str, tuple[np.ndarray, bytes, int]] = {}  # name -> (faces, index buffer, vertices)
+        self._faces: dict[str, tuple[np.ndarray]] = {}  # one-colour mesh name -> (faces last sent,)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -143,22 +157,32 @@ class SceneWriter:
         self._nodes.clear()
         self._sent.clear()
         self._index.clear()
+        self._faces.clear()
 
-    def _index_bytes(self, name: str, faces: np.ndarray) -> bytes:
-        """``faces`` as uint32 bytes, from the cache while the node's faces are unchanged."""
+    def _index_bytes(self, name: str, faces: np.ndarray, n_vertices: int) -> bytes:
+        """:func:`index_buffer` of ``faces``, from the cache while the node's faces and its
+        number of vertices are unchanged."""
         hit = self._index.get(name)
-        if hit is not None and (
-            hit[0] is faces or (hit[0].shape == faces.shape and np.array_equal(hit[0], faces))
+        if (
+            hit is not None
+            and hit[2] == n_vertices
+            and (hit[0] is faces or (hit[0].shape == faces.shape and np.array_equal(hit[0], faces)))
         ):
             return hit[1]
-        b = np.ascontiguousarray(faces, dtype="<u4").tobytes()
-        self._index[name] = (faces if not faces.flags.writeable else np.array(faces, copy=True), b)
+        b = index_buffer(faces, n_vertices)
+        self._index[name] = (
+            faces if not faces.flags.writeable else np.array(faces, copy=True),
+            b,
+            n_vertices,
+        )
         return b
 
     def _mesh(self, name: str, m: MeshItem) -> None:
         old = self._nodes.get(name)
         if m.vertex_colors is not None:
-            glb = mesh_glb(m.vertices, m.faces, m.vertex_colors, self._index_bytes(name, m.faces))
+            glb = mesh_glb(
+                m.vertices, m.faces, m.vertex_colors, self._index_bytes(name, m.faces, len(m.vertices))
+            )
             if old is not None and old[1] == "glb" and self.glb_in_place:
                 if self._sent.get(name) != glb:  # else: the same surface as the last frame
                     # the client re-parses a node's GLB when its data changes, so the node
@@ -174,11 +198,22 @@ class SceneWriter:
             self._nodes[name] = (handle, "glb", None)
             self._sent[name] = glb
             return
-        sig = (m.faces.shape, m.color, round(m.opacity, 4), m.double_sided)
+        sig = (m.color, round(m.opacity, 4), m.double_sided)
         if old is not None and old[1] == "simple" and old[2] == sig:
+            # in place, also when the grid changes (the client re-sizes the node's buffers)
             last = self._sent.get(name)
+            changed: dict[str, Any] = {}
             if last is None or not np.array_equal(last, m.vertices):
-                set_props(old[0], vertices=m.vertices)
+                changed["vertices"] = m.vertices
+            faces0 = self._faces.get(name)
+            if faces0 is None or not (
+                faces0[0] is m.faces
+                or (faces0[0].shape == m.faces.shape and np.array_equal(faces0[0], m.faces))
+            ):
+                changed["faces"] = m.faces
+                self._faces[name] = (m.faces,)
+            if changed:
+                set_props(old[0], **changed)
                 self._sent[name] = m.vertices
             return
         if old is not None:
@@ -190,6 +225,7 @@ class SceneWriter:
         )  # fmt: skip
         self._nodes[name] = (handle, "simple", sig)
         self._sent[name] = m.vertices
+        self._faces[name] = (m.faces,)
 
     def write(self, scene: SceneData, prefix: str) -> None:
         """Write ``scene``; remove the nodes under ``prefix`` that it no longer has."""
@@ -242,3 +278,4 @@ class SceneWriter:
             self._nodes.pop(name)[0].remove()
             self._sent.pop(name, None)
             self._index.pop(name, None)
+            self._faces.pop(name, None)
