@@ -104,8 +104,9 @@ def test_lateral_slip_with_subcritical_spin(sy, phi):
 
 
 def test_combined_slip_with_spin_self_convergence_and_richardson():
-    """No closed form: the march converges (first order when the sliding direction rotates) and
-    Richardson extrapolation improves it (PHYSICS.md, numerics)."""
+    """No closed form: the march converges at second order although the sliding direction rotates
+    (BDF2 friction step, docs/NUMERICS.md; the plain return mapping is first order) and Richardson
+    extrapolation improves it further."""
     args = (THIN, 0.08, 0.1, 2.0)
     ref = solve_numerical(*args, n_xi=12800, n_eta=1, fields=False)
     ns = [50, 100, 200, 400]
@@ -115,8 +116,14 @@ def test_combined_slip_with_spin_self_convergence_and_richardson():
         b = solve_numerical(*args, n_xi=n, n_eta=1, fields=False, richardson=True)
         plain.append(math.hypot(float(a.Fx - ref.Fx), float(a.Fy - ref.Fy)))
         rich.append(math.hypot(float(b.Fx - ref.Fx), float(b.Fy - ref.Fy)))
-    assert observed_order(ns, plain) > 0.9
-    assert rich[-1] < plain[-1]
+    assert observed_order(ns, plain) > 1.8
+    assert rich[-1] < 0.5 * plain[-1]
+    first = []
+    for n in ns:
+        g = make_grid(THIN, n, 1)
+        c = march(THIN, 0.08, 0.1, 2.0, g, second_order=False)
+        first.append(math.hypot(float(c["Fx"] - ref.Fx), float(c["Fy"] - ref.Fy)))
+    assert 0.8 < observed_order(ns, first) < 1.3
 
 
 def test_default_grid_accuracy_targets():
@@ -252,7 +259,7 @@ def test_kernel_matches_python_reference():
         f = [np.empty((2,) + g.shape) for _ in range(4)]
         fn(sx, sy, ph, RECT.kx, RECT.ky, *steady.friction_face(RECT), steady.adhesion_tolerance(RECT),
            g.xL, g.eta, g.h,
-           g.width, np.ascontiguousarray(g.qz_march), True, *f, out, rows)  # fmt: skip
+           g.width, np.ascontiguousarray(g.qz_march), True, *f, out, rows, True)  # fmt: skip
         outs.append((out, f + [rows]))
     np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-13)
     for a, b in zip(outs[0][1], outs[1][1]):

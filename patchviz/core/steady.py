@@ -28,7 +28,13 @@ import numpy as np
 
 from .grid import PatchGrid, make_grid
 from .laws import DEFAULT_VR
-from .laws.friction.compiled import aniso_return_lambda, return_map, return_map_s, unpack  # noqa: F401
+from .laws.friction.compiled import (  # noqa: F401
+    aniso_return_lambda,
+    bdf2_trial,
+    return_map,
+    return_map_s,
+    unpack,
+)
 from .params import TyreParams
 from .result import (
     Edge,
@@ -49,12 +55,16 @@ EQUATIONS = ("2.2a", "2.2b", "2.3", "2.5", "2.24a", "2.24b", "3.10", "3.11", "3.
 
 @njit(cache=True, fastmath=False, nogil=True)
 def _march(
-    sx, sy, ph, kx, ky, fkind, fp, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out, row_o
-):  # pragma: no cover
+    sx, sy, ph, kx, ky, fkind, fp, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out, row_o,
+    order2,
+):  # fmt: skip  # pragma: no cover
     """Kernel: sx, sy, ph (B,); xL, eta, h, width (R,); qz (R, N+1) the node pressure (the bound of
     the friction law); (fkind, fp) the friction law's compiled face
     (:func:`patchviz.core.laws.friction.compiled.return_map`); out (B, 4) = Fx, Fy, Mz, A_adh;
-    row_o (B, R) = adhesion length of each row (m).
+    row_o (B, R) = adhesion length of each row (m). ``order2``: the second-order friction step
+    (BDF2, :func:`patchviz.core.laws.friction.compiled.bdf2_trial`) at the nodes whose two
+    predecessors slide, while the sliding direction can rotate (spin or an anisotropic tread);
+    False keeps the plain first-order return mapping everywhere (for convergence studies).
 
     When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o (B, R, N+1) (ex = trial excess
     |K u_trial| − (limit of adhesion) − tol, <= 0 in adhesion; ``tol`` absorbs round-off where
@@ -76,14 +86,18 @@ def _march(
         sxb = sx[b]
         syb = sy[b]
         phb = ph[b]
+        rot = order2 and (phb != 0.0 or not iso)  # the sliding direction can rotate
         for j in range(nr):
             hj = h[j]
             wj = width[j]
             xl = xL[j]
             et = eta[j]
-            dux = (sxb - phb * et) * hj  # (3.11) x-component, exact over the cell
+            rx = sxb - phb * et  # (3.11) x-component of the rigid slip velocity
+            dux = rx * hj  # exact over the cell
             ux = 0.0
             uy = 0.0
+            px = 0.0
+            py = 0.0
             e_prev = 0.0
             if store:
                 ux_o[b, j, 0] = 0.0
@@ -95,13 +109,28 @@ def _march(
             rmz = 0.0
             radh = 0.0
             sl = False
+            slp = False
             for i in range(1, nn):
                 xim = (i - 0.5) * hj
+                ppx = px
+                ppy = py
                 px = ux
                 py = uy
+                slpp = slp
+                slp = sl
                 tx = ux + dux
                 ty = uy + syb * hj + phb * hj * (xl - xim)  # (3.11) y-component
-                # adhesion (2.2a) or sliding (2.2b) by the friction law's exact return mapping
+                # adhesion (2.2a) or sliding (2.2b) by the friction law's exact return mapping;
+                # where the two previous nodes slid and the direction can rotate, the sliding
+                # node is the return mapping of the BDF2 trial (second order, docs/NUMERICS.md)
+                bdf = rot and slp and slpp
+                bx = by = 0.0
+                hb = hj
+                if bdf:
+                    bx, by, hb = bdf2_trial(ppx, ppy, px, py, rx, syb + phb * (xl - i * hj), hj)
+                pjx = tx  # the trial that is projected, and its step
+                pjy = ty
+                hs = hj
                 if coulomb:  # the COULOMB kind of return_map, inline in the hot loop
                     qtx = kx * tx
                     qty = ky * ty
@@ -109,25 +138,44 @@ def _march(
                     lim = math.inf if unlimited else mu * qz[j, i]
                     e = qn - lim - tol
                     sl = e > 0.0
+                    if sl and bdf:
+                        bqx = kx * bx
+                        bqy = ky * by
+                        bn = math.sqrt(bqx * bqx + bqy * bqy)
+                        if bn > lim:  # else re-adhesion within the cell: the plain step
+                            pjx = bx
+                            pjy = by
+                            qn = bn
+                            hs = hb
                     if not sl:
                         ux = tx
                         uy = ty
                     elif iso:
                         f = lim / qn
-                        ux = tx * f
-                        uy = ty * f
+                        ux = pjx * f
+                        uy = pjy * f
                     elif lim <= 0.0:
                         ux = 0.0
                         uy = 0.0
                     else:
-                        lam = aniso_return_lambda(tx, ty, kx, ky, lim)
-                        ux = tx / (1.0 + lam * kx)
-                        uy = ty / (1.0 + lam * ky)
+                        lam = aniso_return_lambda(pjx, pjy, kx, ky, lim)
+                        ux = pjx / (1.0 + lam * kx)
+                        uy = pjy / (1.0 + lam * ky)
                 else:
                     ux, uy, e, sl, _, _, _, _ = return_map_s(
-                        fkind, f0, f1, f2, f3, f4, tx, ty, qz[j, i], kx, ky, hj, tol, sl, False
+                        fkind, f0, f1, f2, f3, f4, tx, ty, qz[j, i], kx, ky, hj, tol, slp, False
                     )
-                vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj if sl else 0.0  # |v̄s|, (3.10)
+                    if sl and bdf:
+                        vx, vy, _, sb, _, _, _, _ = return_map_s(
+                            fkind, f0, f1, f2, f3, f4, bx, by, qz[j, i], kx, ky, hb, tol, True, False
+                        )
+                        if sb:
+                            ux = vx
+                            uy = vy
+                            pjx = bx
+                            pjy = by
+                            hs = hb
+                vs = math.sqrt((ux - pjx) ** 2 + (uy - pjy) ** 2) / hs if sl else 0.0  # |v̄s|, (3.10)
                 # cell quadrature: trapezoid, split at the sliding edge (2.22) when one lies in
                 # the cell (the integrand has a kink there); adhesion share by linear
                 # interpolation of the excess
@@ -223,9 +271,12 @@ def march(
     grid: PatchGrid,
     store: bool = False,
     Vr: float | None = None,
+    second_order: bool = True,
 ) -> dict[str, np.ndarray]:
     """Run the compiled march; returns raw arrays (forces (B,), and node fields when ``store``).
-    ``Vr`` (m/s): rolling speed, read by speed-dependent friction laws only."""
+    ``Vr`` (m/s): rolling speed, read by speed-dependent friction laws only. ``second_order``
+    (default) uses the second-order (BDF2) friction step where the sliding direction can rotate;
+    False the plain return mapping everywhere (first order with spin; for convergence studies)."""
     shape, (sx, sy, ph) = _as_batch(sigma_x, sigma_y, phi)
     nb = sx.size
     out = np.zeros((nb, 4))
@@ -240,7 +291,7 @@ def march(
         sx, sy, ph, float(params.kx), float(params.ky), fkind, fp, adhesion_tolerance(params),
         np.ascontiguousarray(grid.xL), np.ascontiguousarray(grid.eta), np.ascontiguousarray(grid.h),
         np.ascontiguousarray(grid.width), np.ascontiguousarray(grid.qz_march), store,
-        ux, uy, vs, ex, out, rows,
+        ux, uy, vs, ex, out, rows, bool(second_order),
     )  # fmt: skip
     res = {
         "shape": np.array(shape, dtype=int),
@@ -272,8 +323,9 @@ def solve_numerical(
 
     Parameters are SI: slips dimensionless, ϕ in 1/m. ``fields`` (default: True for a single
     point) stores the node fields and edges. ``richardson`` combines the grid with one of half
-    the cells per row, F = 2F_h − F_2h, which removes the first-order error of the return mapping
-    when the sliding direction rotates (combined slip with spin); it affects forces only.
+    the cells per row, F = (4F_h − F_2h)/3 (the march is second order, docs/NUMERICS.md), which
+    removes most of the remaining error in ξ; it affects forces only (the fields are the fine
+    grid's), and costs about 1.5 marches.
     ``Vr`` (m/s) is the rolling speed (speed-dependent friction laws only).
     Returns a :class:`SteadyResult` with method "numerical".
     """
@@ -287,10 +339,8 @@ def solve_numerical(
     if richardson:
         coarse = make_grid(params, max(2, grid.n_xi // 2), grid.n_eta)
         rc = march(params, sigma_x, sigma_y, phi, coarse, store=False, Vr=Vr)
-        ratio = grid.n_xi / coarse.n_xi
-        Fx, Fy, Mz = (
-            (ratio * f - fc) / (ratio - 1.0) for f, fc in ((Fx, rc["Fx"]), (Fy, rc["Fy"]), (Mz, rc["Mz"]))
-        )
+        r2 = (grid.n_xi / coarse.n_xi) ** 2
+        Fx, Fy, Mz = ((r2 * f - fc) / (r2 - 1.0) for f, fc in ((Fx, rc["Fx"]), (Fy, rc["Fy"]), (Mz, rc["Mz"])))
     row_area = float((grid.xiT * grid.width).sum())
     fld = None
     edges: tuple[Edge, ...] = tuple(outline_edges(params))
