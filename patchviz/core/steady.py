@@ -340,7 +340,9 @@ def solve_numerical(
         coarse = make_grid(params, max(2, grid.n_xi // 2), grid.n_eta)
         rc = march(params, sigma_x, sigma_y, phi, coarse, store=False, Vr=Vr)
         r2 = (grid.n_xi / coarse.n_xi) ** 2
-        Fx, Fy, Mz = ((r2 * f - fc) / (r2 - 1.0) for f, fc in ((Fx, rc["Fx"]), (Fy, rc["Fy"]), (Mz, rc["Mz"])))
+        Fx, Fy, Mz = (
+            (r2 * f - fc) / (r2 - 1.0) for f, fc in ((Fx, rc["Fx"]), (Fy, rc["Fy"]), (Mz, rc["Mz"]))
+        )
     row_area = float((grid.xiT * grid.width).sum())
     fld = None
     edges: tuple[Edge, ...] = tuple(outline_edges(params))
