@@ -5,9 +5,12 @@ forces only), the cost of a batched Gough curve in ns per bristle evaluation, an
 forces against the closed forms (3.31) (rectangle) and the row-by-row ellipse solution.
 
 Then, when the core has the law registry (patchviz.core.laws), the cost of each pressure and
-friction law on the 100 × 40 grid relative to the parabolic/Coulomb path.
+friction law on the 100 × 40 grid relative to the parabolic/Coulomb path; and the second-order
+(BDF2) friction step against the plain return mapping (``second_order=False``) at 100 × 40,
+timed alternately in this one run: one solve with fields and a 100-point Gough curve, with
+spin, and the error against a converged reference (fine grid + Richardson).
 
-Run:  python benchmarks/bench_steady.py [--repeat 50] [--points 200]
+Run:  python benchmarks/bench_steady.py [--repeat 50] [--points 200] [--only-order]
 """
 
 from __future__ import annotations
@@ -37,7 +40,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=50)
     ap.add_argument("--points", type=int, default=200)
+    ap.add_argument("--only-order", action="store_true", help="only the second-order comparison")
     args = ap.parse_args()
+    if args.only_order:
+        order_timing(args.repeat)
+        return
     print(
         f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, python {platform.python_version()}"
     )
@@ -68,6 +75,42 @@ def main() -> None:
                 f"{ns_b:17.1f} {ef / mufz:14.2e} {em / (mufz * p.a):17.2e}"
             )
     laws_timing(args.repeat, args.points)
+    order_timing(args.repeat)
+
+
+def order_timing(repeat: int) -> None:
+    """The BDF2 friction step against the plain return mapping: cost and accuracy at 100 × 40."""
+    p = table_6_1("rectangular")
+    g = make_grid(p, 100, 40)
+    sy = np.linspace(-0.6, 0.6, 100)
+    cases = [("sx 0.05 phi 1", 0.05, 0.1, 1.0), ("pure spin phi 400", 0.0, 0.0, 100.0 * p.phi_cr)]
+    print("\n== second-order friction step vs plain return mapping, rectangle 100 x 40 ==")
+    print(f"{'case':20s} {'step':6s} {'1 solve+fields':>15s} {'gough ns/bristle':>17s} {'|dF|/muFz':>10s}")
+    for label, sx, syv, ph in cases:
+        fine = [march(p, sx, syv, ph, make_grid(p, n, 40)) for n in (3200, 6400)]
+        ref = [(4.0 * float(fine[1][k]) - float(fine[0][k])) / 3.0 for k in ("Fx", "Fy")]
+        tf = {True: [], False: []}
+        tb = {True: [], False: []}
+        for _ in range(5):  # alternate, so that both see the same machine load
+            for so in (False, True):
+                tf[so].append(
+                    best_time(
+                        lambda a=(sx, syv, ph), so=so: march(p, *a, g, store=True, second_order=so), repeat
+                    )
+                )
+                tb[so].append(
+                    best_time(
+                        lambda a=(sx, sy, ph), so=so: march(p, *a, g, second_order=so), max(3, repeat // 10)
+                    )
+                )
+        for so in (False, True):
+            r = march(p, sx, syv, ph, g, second_order=so)
+            err = max(abs(float(r["Fx"]) - ref[0]), abs(float(r["Fy"]) - ref[1])) / (p.mu * p.Fz)
+            t1 = float(np.median(tf[so]))
+            nb = float(np.median(tb[so])) / (100 * 40 * 100) * 1e9
+            print(f"{label:20s} {'BDF2' if so else 'plain':6s} {t1 * 1e3:12.3f} ms {nb:17.1f} {err:10.2e}")
+        print(f"{'':20s} ratio  {np.median(tf[True]) / np.median(tf[False]):12.2f} x "
+              f"{np.median(tb[True]) / np.median(tb[False]):15.2f} x")  # fmt: skip
 
 
 def laws_timing(repeat: int, points: int) -> None:

@@ -29,6 +29,7 @@ import numpy as np
 from .grid import PatchGrid, make_grid
 from .laws import DEFAULT_VR
 from .laws.friction.compiled import (  # noqa: F401
+    VELOCITY,
     aniso_return_lambda,
     bdf2_trial,
     return_map,
@@ -86,7 +87,9 @@ def _march(
         sxb = sx[b]
         syb = sy[b]
         phb = ph[b]
-        rot = order2 and (phb != 0.0 or not iso)  # the sliding direction can rotate
+        # the sliding direction can rotate (the speed-dependent law keeps the plain step: its
+        # steady march does not converge under refinement with either, docs/NUMERICS.md)
+        rot = order2 and fkind != VELOCITY and (phb != 0.0 or not iso)
         for j in range(nr):
             hj = h[j]
             wj = width[j]
