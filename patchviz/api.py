@@ -50,11 +50,14 @@ def _route(
     phi: Any,
     method: str,
     fields: bool,
-    richardson: bool = False,
+    richardson: bool | None = None,
     phi_gamma: Any = None,
 ) -> SteadyResult:
     """Solve by the scenario's theory. ``phi`` is the total spin; the exact theory splits it into
-    ``phi_gamma`` (default: the scenario's camber spin) and ϕψ = ϕ − ϕγ."""
+    ``phi_gamma`` (default: the scenario's camber spin) and ϕψ = ϕ − ϕγ. ``richardson`` (default:
+    ``[solve] richardson``) applies to the classic numerical march."""
+    if richardson is None:
+        richardson = scn.solve.use_richardson
     if method not in METHODS:
         raise ValueError(f"solve.method = {method!r} is not valid; valid values: {', '.join(METHODS)}")
     params = scn.tyre
@@ -233,7 +236,7 @@ def sweep(
     scenario: Scenario | str | os.PathLike | Mapping,
     *,
     method: str | None = None,
-    richardson: bool = False,
+    richardson: bool | None = None,
     **arrays: Any,
 ) -> SweepResult:
     """Evaluate a batch of slip points in one vectorised call.
@@ -243,6 +246,7 @@ def sweep(
     ``sweep(scn, kappa_x=..., alpha_deg=...)``. Keys: the scenario slip keys (theoretical,
     practical or geometrical; angles in rad, or ``*_deg``). The other slips keep the
     scenario's values. Returns a :class:`SweepResult` with arrays under the keys of ``solve``.
+    ``richardson`` overrides ``[solve] richardson`` (classic numerical route).
     """
     scn = _coerce(scenario)
     _check_theory(scn)

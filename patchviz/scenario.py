@@ -35,6 +35,8 @@ schema::
     theory = "classic"                  # or "exact": large camber and turn spin (Ch. 5)
     method = "auto"                     # or "closed_form" / "numerical"
     grid = [100, 40]                    # [n_xi, n_eta]
+    # richardson = "auto"               # true / false / "auto": Richardson on the grid and one of
+                                        #   half the cells per row (numerical classic route, forces)
 
     [transient]                         # optional: a transient run (Ch. 4, Ch. 6)
     distance = 0.45                     # m travelled
@@ -576,11 +578,17 @@ def slip_in_definition(
 @dataclass(frozen=True)
 class SolveOptions:
     """Solver options: ``theory`` ("classic" | "exact"), ``method`` ("auto" | "closed_form" |
-    "numerical") and ``grid`` = (n_xi, n_eta) of :func:`patchviz.core.grid.make_grid`."""
+    "numerical"), ``grid`` = (n_xi, n_eta) of :func:`patchviz.core.grid.make_grid`, and
+    ``richardson`` (True | False | "auto"): Richardson extrapolation of the forces of the classic
+    numerical march on the grid and one of half the cells per row (about 1.5 marches). "auto"
+    (the default) leaves it off: the march is second order also where the sliding direction
+    rotates and meets the accuracy targets at the default grid without it (docs/NUMERICS.md);
+    True turns it on for a more accurate number (fields are the grid's)."""
 
     theory: str = "classic"
     method: str = "auto"
     grid: tuple[int, int] = DEFAULT_GRID
+    richardson: bool | str = "auto"
 
     def __post_init__(self) -> None:
         if self.theory not in THEORIES:
@@ -604,16 +612,33 @@ class SolveOptions:
         except ValueError as e:
             raise ValueError(f"solve.{e}") from None
         object.__setattr__(self, "grid", n)
+        r = self.richardson
+        if not (isinstance(r, bool) or (isinstance(r, str) and r == "auto")):
+            raise ValueError(
+                f"solve.richardson = {_show(r)} is not valid; valid values: true, false, 'auto'"
+            )
+
+    @property
+    def use_richardson(self) -> bool:
+        """Whether the classic numerical route extrapolates (``richardson`` resolved: "auto" is
+        off, see the class)."""
+        return self.richardson is True
 
     def to_dict(self) -> dict[str, Any]:
-        return {"theory": self.theory, "method": self.method, "grid": list(self.grid)}
+        d: dict[str, Any] = {"theory": self.theory, "method": self.method, "grid": list(self.grid)}
+        if self.richardson != "auto":
+            d["richardson"] = self.richardson
+        return d
 
 
 def _solve_from_table(table: Any) -> SolveOptions:
     t = _table("solve", table)
-    _unknown("solve", t, ("theory", "method", "grid"))
+    _unknown("solve", t, ("theory", "method", "grid", "richardson"))
     return SolveOptions(
-        theory=t.get("theory", "classic"), method=t.get("method", "auto"), grid=t.get("grid", DEFAULT_GRID)
+        theory=t.get("theory", "classic"),
+        method=t.get("method", "auto"),
+        grid=t.get("grid", DEFAULT_GRID),
+        richardson=t.get("richardson", "auto"),
     )
 
 

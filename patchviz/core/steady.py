@@ -10,7 +10,11 @@ to the trailing edge ξT(η) on the grid of :mod:`patchviz.core.grid`. One step 
    exact return mapping of the Coulomb flow rule: if |K_t u_trial| <= μ qz the bristle adheres,
    otherwise u = u_trial + h v̄s with K_t u = −μ qz v̄s/|v̄s|, i.e. u = (I + λK_t)⁻¹ u_trial with
    λ >= 0 fixing |K_t u| = μ qz (radial return for an isotropic tread, a scalar Newton solve for
-   an anisotropic one).
+   an anisotropic one). This is the implicit Euler step of the sliding flow: exact while the
+   sliding direction is fixed, first order when it rotates (spin, anisotropic tread). There, a
+   node whose two predecessors slide is the same return mapping applied to the BDF2 trial
+   (4u_i − u_(i−1))/3 + (2h/3) r_(i+1) (:func:`patchviz.core.laws.friction.compiled.bdf2_trial`),
+   second order and L-stable (docs/NUMERICS.md); the adhesion test keeps the one-step trial.
 
 Sliding therefore starts and stops by itself, and re-adhesion (the adhesion edges of pure spin,
 Sect. 3.4) comes out without being imposed. Forces and moment follow from (2.5) and (2.24) with
