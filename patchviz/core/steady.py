@@ -12,9 +12,10 @@ to the trailing edge ξT(η) on the grid of :mod:`patchviz.core.grid`. One step 
    λ >= 0 fixing |K_t u| = μ qz (radial return for an isotropic tread, a scalar Newton solve for
    an anisotropic one). This is the implicit Euler step of the sliding flow: exact while the
    sliding direction is fixed, first order when it rotates (spin, anisotropic tread). There, a
-   node whose two predecessors slide is the same return mapping applied to the BDF2 trial
-   (4u_i − u_(i−1))/3 + (2h/3) r_(i+1) (:func:`patchviz.core.laws.friction.compiled.bdf2_trial`),
-   second order and L-stable (docs/NUMERICS.md); the adhesion test keeps the one-step trial.
+   sliding node whose predecessor slid is the same return mapping applied to the BDF2 trial
+   (4u_i − u_(i−1))/3 + (2h/3) r_(i+1) = t_(i+1) + (u_i − t_i)/3, t the one-step trial
+   (:func:`patchviz.core.laws.friction.compiled.bdf2_trial`), second order and L-stable
+   (docs/NUMERICS.md); the adhesion test keeps the one-step trial.
 
 Sliding therefore starts and stops by itself, and re-adhesion (the adhesion edges of pure spin,
 Sect. 3.4) comes out without being imposed. Forces and moment follow from (2.5) and (2.24) with
@@ -67,8 +68,8 @@ def _march(
     the friction law); (fkind, fp) the friction law's compiled face
     (:func:`patchviz.core.laws.friction.compiled.return_map`); out (B, 4) = Fx, Fy, Mz, A_adh;
     row_o (B, R) = adhesion length of each row (m). ``order2``: the second-order friction step
-    (BDF2, :func:`patchviz.core.laws.friction.compiled.bdf2_trial`) at the nodes whose two
-    predecessors slide, while the sliding direction can rotate (spin or an anisotropic tread);
+    (BDF2, :func:`patchviz.core.laws.friction.compiled.bdf2_trial`) at the sliding nodes whose
+    predecessor slid, while the sliding direction can rotate (spin or an anisotropic tread);
     False keeps the plain first-order return mapping everywhere (for convergence studies).
 
     When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o (B, R, N+1) (ex = trial excess
@@ -99,12 +100,11 @@ def _march(
             wj = width[j]
             xl = xL[j]
             et = eta[j]
-            rx = sxb - phb * et  # (3.11) x-component of the rigid slip velocity
-            dux = rx * hj  # exact over the cell
+            dux = (sxb - phb * et) * hj  # (3.11) x-component, exact over the cell
             ux = 0.0
             uy = 0.0
-            px = 0.0
-            py = 0.0
+            cx = 0.0  # return correction u − t of the previous node (0 in adhesion)
+            cy = 0.0
             e_prev = 0.0
             if store:
                 ux_o[b, j, 0] = 0.0
@@ -119,22 +119,16 @@ def _march(
             slp = False
             for i in range(1, nn):
                 xim = (i - 0.5) * hj
-                ppx = px
-                ppy = py
                 px = ux
                 py = uy
-                slpp = slp
                 slp = sl
                 tx = ux + dux
                 ty = uy + syb * hj + phb * hj * (xl - xim)  # (3.11) y-component
                 # adhesion (2.2a) or sliding (2.2b) by the friction law's exact return mapping;
                 # where the two previous nodes slid and the direction can rotate, the sliding
                 # node is the return mapping of the BDF2 trial (second order, docs/NUMERICS.md)
-                bdf = rot and slp and slpp
-                bx = by = 0.0
-                hb = hj
-                if bdf:
-                    bx, by, hb = bdf2_trial(ppx, ppy, px, py, rx, syb + phb * (xl - i * hj), hj)
+                bdf = rot and slp
+                bx, by, hb = bdf2_trial(tx, ty, cx, cy, hj)
                 pjx = tx  # the trial that is projected, and its step
                 pjy = ty
                 hs = hj
@@ -183,6 +177,8 @@ def _march(
                             pjy = by
                             hs = hb
                 vs = math.sqrt((ux - pjx) ** 2 + (uy - pjy) ** 2) / hs if sl else 0.0  # |v̄s|, (3.10)
+                cx = ux - tx
+                cy = uy - ty
                 # cell quadrature: trapezoid, split at the sliding edge (2.22) when one lies in
                 # the cell (the integrand has a kink there); adhesion share by linear
                 # interpolation of the excess

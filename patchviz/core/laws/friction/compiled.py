@@ -213,22 +213,25 @@ def return_map_s(kind, p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, j
 
 
 @njit(cache=True, nogil=True, inline="always")
-def bdf2_trial(ppx, ppy, px, py, rx, ry, h):  # pragma: no cover
+def bdf2_trial(tx, ty, cx, cy, h):  # pragma: no cover
     """Trial deflection (m) and step length (m) of the second-order friction step
-    (docs/NUMERICS.md): ``(tx, ty, h_eff)``.
+    (docs/NUMERICS.md): ``(tx + cx/3, ty + cy/3, 2h/3)``.
 
-    The return mapping of :func:`return_map` applied to the one-step trial u_i + ∫r dξ is the
-    implicit Euler step of the sliding flow u′ = r + v̄s, K u = −L v̄s/|v̄s| (2.2b)/(2.3): exact
-    while the sliding direction is fixed, first order when it rotates (spin, anisotropy). The
-    two-step backward differentiation formula BDF2,
-    3u_(i+1) − 4u_i + u_(i−1) = 2h (r_(i+1) + v̄s_(i+1)), keeps the same closest-point structure:
-    u_(i+1) = (I + λK)⁻¹ t with the trial t = (4u_i − u_(i−1))/3 + (2h/3) r_(i+1) and the step
-    h_eff = 2h/3 (for the sliding speed |v̄s| = |u − t|/h_eff of a speed-dependent law). It is
-    second order and L-stable (no oscillation where the bound falls to zero), exact in adhesion
-    for the linear r of (3.11), and costs one return mapping.
+    The return mapping of :func:`return_map` applied to the one-step trial t_(i+1) = u_i + I_i
+    (I_i = ∫ r dξ over the step, r the rigid slip velocity) is the implicit Euler step of the
+    sliding flow u′ = r + v̄s, K u = −L v̄s/|v̄s| (2.2b)/(2.3): exact while the sliding direction
+    is fixed, first order when it rotates (spin, anisotropy). The two-step backward
+    differentiation formula BDF2, 3u_(i+1) − 4u_i + u_(i−1) = 2h (r_(i+1) + v̄s_(i+1)), keeps the
+    closest-point structure: u_(i+1) = (I + λK)⁻¹ t_B with
 
-    (ppx, ppy), (px, py): the deflections (m) at the two previous nodes (both sliding);
-    (rx, ry): the rigid slip velocity r = σ + Aϕ(x, y)ᵀ (dimensionless) at the new node; h: the
-    node spacing (m)."""
-    h23 = h * (2.0 / 3.0)
-    return (4.0 * px - ppx) / 3.0 + h23 * rx, (4.0 * py - ppy) / 3.0 + h23 * ry, h23
+        t_B = (4u_i − u_(i−1))/3 + (2h/3) r_(i+1) = t_(i+1) + (u_i − t_i)/3,
+
+    the second form for r linear along the step (2h r_(i+1)/3 = I_i − I_(i−1)/3), which holds on
+    the steady rows (3.11) and is used everywhere: it needs only the previous step's return
+    correction c = u_i − t_i (0 after an adhering step, where t_B is the exact one-step trial).
+    h_eff = 2h/3 is the step of the sliding speed |v̄s| = |u − t_B|/h_eff. Second order and
+    L-stable (no oscillation where the bound falls to zero); one return mapping per step.
+
+    (tx, ty): the one-step trial (m); (cx, cy): the previous step's correction (m); h: the step
+    (m)."""
+    return tx + cx / 3.0, ty + cy / 3.0, h * (2.0 / 3.0)
