@@ -256,7 +256,7 @@ def test_kernel_matches_python_reference():
     for fn in (steady._march, steady._march.py_func):
         out = np.zeros((2, 4))
         rows = np.zeros((2, g.n_eta))
-        f = [np.empty((2,) + g.shape) for _ in range(4)]
+        f = [np.empty((2,) + g.shape) for _ in range(6)]
         fn(sx, sy, ph, RECT.kx, RECT.ky, *steady.friction_face(RECT), steady.adhesion_tolerance(RECT),
            g.xL, g.eta, g.h,
            g.width, np.ascontiguousarray(g.qz_march), True, *f, out, rows, True)  # fmt: skip

@@ -7,6 +7,7 @@ the Lemmata 4.A.2, 4.A.4, 4.A.7 on the stored fields; the compliant carcass (4.4
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
@@ -23,6 +24,7 @@ from patchviz.core.transient import (
     TransientInput,
     TransientResult,
     _pass,
+    _steady_state,
     lateral_closed_forces,
     make_transient_grid,
     sliding_edge_lateral,
@@ -418,19 +420,21 @@ def test_kernel_jacobian_is_exact():
         (RECT.replace(kx=2e7, ky=3e7), (0.1, -0.1, 0.0)),
         (ELL.replace(kx=3e7, ky=5e7), (0.1, -0.1, 0.0)),
     )
-    for p, ini in cases:
+    for (p, ini), bdf in itertools.product(cases, (False, True)):
         g = make_transient_grid(p, 60, 8)
-        ux, uy, _ = steady_field(p, g, *ini)
+        # the steady state of ini and its return corrections, which the BDF2 step reads
+        ux, uy, _, _, _, _, c = _steady_state(p, g, *ini)
+        assert np.abs(c).max() > 0.0
         bx, by, dm, res = np.empty_like(ux), np.empty_like(uy), np.empty((1, 1, 1)), np.zeros(8)
         sl = (0.08, 0.12, 2.0)
         ints = (sl[0] * g.h, sl[1] * g.h, sl[2] * g.h, 0.5 * sl[2] * g.h**2)
 
-        def F(ex, ey, p=p, g=g, ux=ux, uy=uy, bx=bx, by=by, dm=dm, res=res, ints=ints):
+        def F(ex, ey, p=p, g=g, ux=ux, uy=uy, c=c, bx=bx, by=by, dm=dm, res=res, ints=ints, bdf=bdf):
             grid_args = (g.h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march)
             tread = (p.kx, p.ky, *friction_face(p), adhesion_tolerance(p))
             st = np.zeros_like(ux)
-            _pass(ux, uy, bx, by, st, st.copy(), *tread, *grid_args, *ints, ex, ey, True, -1, False, dm, dm,
-                  dm, dm, dm, res)  # fmt: skip
+            _pass(ux, uy, bx, by, st, st.copy(), c, np.empty_like(c), bdf, *tread, *grid_args, *ints, ex, ey,
+                  True, -1, False, dm, dm, dm, dm, dm, np.zeros((1, 1, 1, 1)), res)  # fmt: skip
             return res.copy()
 
         e0, eps = (3e-5, -2e-5), 1e-9

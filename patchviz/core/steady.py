@@ -38,6 +38,7 @@ from .laws.friction.compiled import (  # noqa: F401
     aniso_return_lambda,
     bdf2_trial,
     return_map,
+    return_map2_s,
     return_map_s,
     unpack,
 )
@@ -61,8 +62,8 @@ EQUATIONS = ("2.2a", "2.2b", "2.3", "2.5", "2.24a", "2.24b", "3.10", "3.11", "3.
 
 @njit(cache=True, fastmath=False, nogil=True)
 def _march(
-    sx, sy, ph, kx, ky, fkind, fp, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out, row_o,
-    order2,
+    sx, sy, ph, kx, ky, fkind, fp, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, cx_o, cy_o,
+    out, row_o, order2,
 ):  # fmt: skip  # pragma: no cover
     """Kernel: sx, sy, ph (B,); xL, eta, h, width (R,); qz (R, N+1) the node pressure (the bound of
     the friction law); (fkind, fp) the friction law's compiled face
@@ -72,17 +73,15 @@ def _march(
     predecessor slid, while the sliding direction can rotate (spin or an anisotropic tread);
     False keeps the plain first-order return mapping everywhere (for convergence studies).
 
-    When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o (B, R, N+1) (ex = trial excess
-    |K u_trial| − (limit of adhesion) − tol, <= 0 in adhesion; ``tol`` absorbs round-off where
-    qz = 0).
+    When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o, cx_o, cy_o (B, R, N+1) (ex =
+    trial excess |K u_trial| − (limit of adhesion) − tol, <= 0 in adhesion; ``tol`` absorbs
+    round-off where qz = 0; (cx, cy) = u − u_trial, the return correction that the next BDF2
+    step reads, e.g. a transient started from this steady state).
     """
     nb = sx.shape[0]
     nr = qz.shape[0]
     nn = qz.shape[1]
-    coulomb = fkind == 0
     f0, f1, f2, f3, f4 = unpack(fp)
-    mu = f0
-    unlimited = math.isinf(mu)  # vanishing sliding (3.11): never sliding
     iso = kx == ky
     for b in range(nb):
         fx = 0.0
@@ -111,72 +110,32 @@ def _march(
                 uy_o[b, j, 0] = 0.0
                 vs_o[b, j, 0] = 0.0
                 ex_o[b, j, 0] = 0.0
+                cx_o[b, j, 0] = 0.0
+                cy_o[b, j, 0] = 0.0
             rfx = 0.0
             rfy = 0.0
             rmz = 0.0
             radh = 0.0
             sl = False
-            slp = False
             for i in range(1, nn):
                 xim = (i - 0.5) * hj
                 px = ux
                 py = uy
-                slp = sl
                 tx = ux + dux
                 ty = uy + syb * hj + phb * hj * (xl - xim)  # (3.11) y-component
-                # adhesion (2.2a) or sliding (2.2b) by the friction law's exact return mapping;
-                # where the two previous nodes slid and the direction can rotate, the sliding
-                # node is the return mapping of the BDF2 trial (second order, docs/NUMERICS.md)
-                bdf = rot and slp
-                bx, by, hb = bdf2_trial(tx, ty, cx, cy, hj)
-                pjx = tx  # the trial that is projected, and its step
-                pjy = ty
-                hs = hj
-                if coulomb:  # the COULOMB kind of return_map, inline in the hot loop
-                    qtx = kx * tx
-                    qty = ky * ty
-                    qn = math.sqrt(qtx * qtx + qty * qty)
-                    lim = math.inf if unlimited else mu * qz[j, i]
-                    e = qn - lim - tol
-                    sl = e > 0.0
-                    if sl and bdf:
-                        bqx = kx * bx
-                        bqy = ky * by
-                        bn = math.sqrt(bqx * bqx + bqy * bqy)
-                        if bn > lim:  # else re-adhesion within the cell: the plain step
-                            pjx = bx
-                            pjy = by
-                            qn = bn
-                            hs = hb
-                    if not sl:
-                        ux = tx
-                        uy = ty
-                    elif iso:
-                        f = lim / qn
-                        ux = pjx * f
-                        uy = pjy * f
-                    elif lim <= 0.0:
-                        ux = 0.0
-                        uy = 0.0
+                # adhesion (2.2a) or sliding (2.2b) by the friction law's return mapping; where
+                # the previous node slid and the direction can rotate, a sliding node is the
+                # return mapping of the BDF2 trial (second order, docs/NUMERICS.md)
+                ux, uy, e, sl, _, _, _, _ = return_map2_s(
+                    fkind, f0, f1, f2, f3, f4, tx, ty, cx, cy, qz[j, i], kx, ky, hj, tol, sl, False, rot
+                )
+                vs = 0.0
+                if store and sl:  # |v̄s| (3.10) of the step taken
+                    if rot and (cx != 0.0 or cy != 0.0):
+                        bx, by, hb = bdf2_trial(tx, ty, cx, cy, hj)
+                        vs = math.sqrt((ux - bx) ** 2 + (uy - by) ** 2) / hb
                     else:
-                        lam = aniso_return_lambda(pjx, pjy, kx, ky, lim)
-                        ux = pjx / (1.0 + lam * kx)
-                        uy = pjy / (1.0 + lam * ky)
-                else:
-                    ux, uy, e, sl, _, _, _, _ = return_map_s(
-                        fkind, f0, f1, f2, f3, f4, tx, ty, qz[j, i], kx, ky, hj, tol, slp, False
-                    )
-                    if sl and bdf:
-                        vx, vy, _, sb, _, _, _, _ = return_map_s(
-                            fkind, f0, f1, f2, f3, f4, bx, by, qz[j, i], kx, ky, hb, tol, True, False
-                        )
-                        if sb:
-                            ux = vx
-                            uy = vy
-                            pjx = bx
-                            pjy = by
-                            hs = hb
-                vs = math.sqrt((ux - pjx) ** 2 + (uy - pjy) ** 2) / hs if sl else 0.0  # |v̄s|, (3.10)
+                        vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj
                 cx = ux - tx
                 cy = uy - ty
                 # cell quadrature: trapezoid, split at the sliding edge (2.22) when one lies in
@@ -215,6 +174,8 @@ def _march(
                     uy_o[b, j, i] = uy
                     vs_o[b, j, i] = vs
                     ex_o[b, j, i] = e
+                    cx_o[b, j, i] = cx
+                    cy_o[b, j, i] = cy
             aw = hj * wj
             row_o[b, j] = radh * hj
             fx += rfx * aw
@@ -286,15 +247,15 @@ def march(
     rows = np.zeros((nb, grid.n_eta))
     if store:
         fshape = (nb,) + grid.shape
-        ux, uy, vs, ex = (np.empty(fshape) for _ in range(4))
+        ux, uy, vs, ex, cx, cy = (np.empty(fshape) for _ in range(6))
     else:
-        ux = uy = vs = ex = np.empty((1, 1, 1))
+        ux = uy = vs = ex = cx = cy = np.empty((1, 1, 1))
     fkind, fp = friction_face(params, Vr)
     _march(
         sx, sy, ph, float(params.kx), float(params.ky), fkind, fp, adhesion_tolerance(params),
         np.ascontiguousarray(grid.xL), np.ascontiguousarray(grid.eta), np.ascontiguousarray(grid.h),
         np.ascontiguousarray(grid.width), np.ascontiguousarray(grid.qz_march), store,
-        ux, uy, vs, ex, out, rows, bool(second_order),
+        ux, uy, vs, ex, cx, cy, out, rows, bool(second_order),
     )  # fmt: skip
     res = {
         "shape": np.array(shape, dtype=int),
@@ -306,7 +267,8 @@ def march(
     }
     if store:
         res.update(ux=ux.reshape(shape + grid.shape), uy=uy.reshape(shape + grid.shape),
-                   vs=vs.reshape(shape + grid.shape), excess=ex.reshape(shape + grid.shape))  # fmt: skip
+                   vs=vs.reshape(shape + grid.shape), excess=ex.reshape(shape + grid.shape),
+                   cx=cx.reshape(shape + grid.shape), cy=cy.reshape(shape + grid.shape))  # fmt: skip
     return res
 
 

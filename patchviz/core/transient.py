@@ -83,7 +83,7 @@ import numpy as np
 
 from . import pressure
 from .grid import PatchGrid, make_grid, strip_loads, validate_grid
-from .laws.friction.compiled import aniso_return_lambda, return_map_s, unpack
+from .laws.friction.compiled import VELOCITY, bdf2_trial, return_map2_s, unpack
 from .params import TyreParams, check_finite
 from .result import Edge, Fields, outline_edges
 from .steady import adhesion_tolerance, friction_face, march
@@ -531,14 +531,17 @@ def _resolve_grid(params: TyreParams, grid: Any, n_xi: int, n_eta: int) -> Trans
 # ============================================================================ compiled kernel
 @njit(cache=True, nogil=True)
 def _pass(
-    sx_, sy_, dx_, dy_, ss_, ds_, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz,
-    ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, st_o, res,
+    sx_, sy_, dx_, dy_, ss_, ds_, cs_, cd_, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl,
+    qz, ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, st_o, co_, res,
 ):  # fmt: skip  # pragma: no cover
     """One step of length h: node i of dst at s + h from node i − 1 of src at s (exact transport).
 
-    (fkind, fp) is the friction law's compiled face (:func:`return_map`); ss_, ds_ the sliding
+    (fkind, fp) is the friction law's compiled face (:func:`return_map2_s`); ss_, ds_ the sliding
     state (1: slid at its last step) of the bristles of src and dst (laws with memory); with
-    slot >= 0 and st_o of more than one slot, the new state goes to st_o[slot].
+    slot >= 0 and st_o of more than one slot, the new state goes to st_o[slot]. cs_, cd_ (2, R, N)
+    are the return corrections u − u_trial of src and dst, read by the BDF2 friction step when
+    ``bdf`` (:func:`patchviz.core.laws.friction.compiled.bdf2_trial`); with slot >= 0 and co_ of
+    more than one slot the new ones go to co_[slot].
 
     ix, iy, j0, j1: ∫σx, ∫σy, ∫ϕ, ∫ϕ(s′ − s) over the step; (ex, ey) = δ(s + h) − δ(s) (m), so
     that ∫σ′ ds = ∫σ ds − (ex, ey) (1.13). res = Fx, Fy, Mz, adhesion area, and, if ``jac``,
@@ -547,12 +550,10 @@ def _pass(
     """
     nr = qz.shape[0]
     nn = qz.shape[1]
-    iso = kx == ky
-    coulomb = fkind == 0
     f0, f1, f2, f3, f4 = unpack(fp)
-    mu = f0
-    unlimited = coulomb and math.isinf(mu)
+    unlimited = fkind == 0 and math.isinf(f0)
     keep = st_o.shape[2] == nn  # a state array (not the (1, 1, 1) placeholder)
+    keep_c = co_.shape[3] == nn
     fx = 0.0
     fy = 0.0
     mz = 0.0
@@ -573,9 +574,14 @@ def _pass(
         dx_[j, 0] = 0.0  # BC (2.18)/(4.3): new bristles enter undeformed
         dy_[j, 0] = 0.0
         ds_[j, 0] = 0.0
+        cd_[0, j, 0] = 0.0
+        cd_[1, j, 0] = 0.0
         if slot >= 0:
             ux_o[slot, j, 0] = 0.0
             uy_o[slot, j, 0] = 0.0
+            if keep_c:
+                co_[slot, 0, j, 0] = 0.0
+                co_[slot, 1, j, 0] = 0.0
             if full:
                 vs_o[slot, j, 0] = 0.0
                 ex_o[slot, j, 0] = 0.0
@@ -612,6 +618,9 @@ def _pass(
                 g_xy = 0.0
                 g_yx = 0.0
                 g_yy = -1.0
+                cpx = cs_[0, j, i - 1]
+                cpy = cs_[1, j, i - 1]
+                slp = ss_[j, i - 1] > 0.0
             else:  # partial last cell (ellipse): along the characteristic from node m over d
                 hc = d
                 f = d / h
@@ -626,80 +635,38 @@ def _pass(
                 g_xy = (1.0 - f) * tm_xy
                 g_yx = (1.0 - f) * tm_yx
                 g_yy = (1.0 - f) * tm_yy - f
+                cpx = 0.0  # the plain step in the partial cell (its node leaves the patch)
+                cpy = 0.0
+                slp = ss_[j, m] > 0.0
             qtx = kx * tx
             qty = ky * ty
             qn = math.sqrt(qtx * qtx + qty * qty)
-            lim = math.inf if unlimited else mu * qz[j, i]
-            e = qn - lim - tol
-            slg = False
-            r_xx = 1.0
-            r_xy = 0.0
-            r_yx = 0.0
-            r_yy = 1.0
-            if not coulomb:
-                slp = ss_[j, i - 1] > 0.0 if i <= m else ss_[j, m] > 0.0
-                ux, uy, e, slg, r_xx, r_xy, r_yx, r_yy = return_map_s(
-                    fkind, f0, f1, f2, f3, f4, tx, ty, qz[j, i], kx, ky, hc, tol, slp, jac
-                )
-                ds_[j, i] = 1.0 if slg else 0.0
-            t_xx = 1.0
-            t_xy = 0.0
-            t_yx = 0.0
-            t_yy = 1.0
+            # adhesion (2.2a) or sliding (2.2b) with (2.3): the friction law's return mapping,
+            # BDF2 where the bristle slid at its last step (second order, docs/NUMERICS.md)
+            ux, uy, e, slg, t_xx, t_xy, t_yx, t_yy = return_map2_s(
+                fkind, f0, f1, f2, f3, f4, tx, ty, cpx, cpy, qz[j, i], kx, ky, hc, tol, slp, jac, bdf
+            )
+            ds_[j, i] = 1.0 if slg else 0.0
+            if not jac:
+                t_xx = 1.0
+                t_xy = 0.0
+                t_yx = 0.0
+                t_yy = 1.0
+            vs = 0.0
+            if full and slg:  # |v̄s| (2.3) of the step taken
+                if bdf and (cpx != 0.0 or cpy != 0.0) and fkind != VELOCITY:
+                    bx, by, hb = bdf2_trial(tx, ty, cpx, cpy, hc)
+                    vs = math.sqrt((ux - bx) ** 2 + (uy - by) ** 2) / hb
+                else:
+                    vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hc
+            cd_[0, j, i] = ux - tx
+            cd_[1, j, i] = uy - ty
             d_qxx = 0.0
             d_qxy = 0.0
             d_qyx = 0.0
             d_qyy = 0.0
             d_ex = 0.0
             d_ey = 0.0
-            if not coulomb:  # the friction law's return mapping (above)
-                if slg:
-                    t_xx = r_xx
-                    t_xy = r_xy
-                    t_yx = r_yx
-                    t_yy = r_yy
-                    vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hc
-                else:
-                    vs = 0.0
-            elif e <= 0.0:  # adhesion (2.2a)
-                ux = tx
-                uy = ty
-                vs = 0.0
-            else:  # sliding (2.2b) with (2.3): exact return mapping
-                if lim <= 0.0:
-                    ux = 0.0
-                    uy = 0.0
-                    t_xx = 0.0
-                    t_yy = 0.0
-                elif iso:
-                    fr = lim / qn
-                    ux = tx * fr
-                    uy = ty * fr
-                    if jac:
-                        nx_ = qtx / qn
-                        ny_ = qty / qn
-                        t_xx = fr * (1.0 - nx_ * nx_)
-                        t_xy = -fr * nx_ * ny_
-                        t_yx = t_xy
-                        t_yy = fr * (1.0 - ny_ * ny_)
-                else:
-                    lam = aniso_return_lambda(tx, ty, kx, ky, lim)
-                    mx = 1.0 / (1.0 + lam * kx)
-                    my = 1.0 / (1.0 + lam * ky)
-                    ux = tx * mx
-                    uy = ty * my
-                    if jac:
-                        # tangent of u = (I + λK)⁻¹ u_t on |K u| = μqz: M − (MKu) wᵀ/((Ku)ᵀw), w = KMKu
-                        wx = kx * mx * kx * ux
-                        wy = ky * my * ky * uy
-                        den = kx * ux * wx + ky * uy * wy
-                        ax = mx * kx * ux
-                        ay = my * ky * uy
-                        t_xx = mx - ax * wx / den
-                        t_xy = -ax * wy / den
-                        t_yx = -ay * wx / den
-                        t_yy = my - ay * wy / den
-                vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hc  # |v̄s|, (2.3)
             qx = kx * ux
             qy = ky * uy
             x = xl - xi[j, i]
@@ -785,6 +752,9 @@ def _pass(
                 uy_o[slot, j, i] = uy
                 if keep:
                     st_o[slot, j, i] = ds_[j, i]
+                if keep_c:
+                    co_[slot, 0, j, i] = cd_[0, j, i]
+                    co_[slot, 1, j, i] = cd_[1, j, i]
                 if full:
                     vs_o[slot, j, i] = vs
                     ex_o[slot, j, i] = e
@@ -794,6 +764,9 @@ def _pass(
             for i in range(dst_last + 1, nn):  # padding: copies of the trailing node
                 if keep:
                     st_o[slot, j, i] = st_o[slot, j, dst_last]
+                if keep_c:
+                    co_[slot, 0, j, i] = co_[slot, 0, j, dst_last]
+                    co_[slot, 1, j, i] = co_[slot, 1, j, dst_last]
                 ux_o[slot, j, i] = ux_o[slot, j, dst_last]
                 uy_o[slot, j, i] = uy_o[slot, j, dst_last]
                 if full:
@@ -801,6 +774,8 @@ def _pass(
                     ex_o[slot, j, i] = ex_o[slot, j, dst_last]
         for i in range(dst_last + 1, nn):
             ds_[j, i] = ds_[j, dst_last]
+            cd_[0, j, i] = cd_[0, j, dst_last]
+            cd_[1, j, i] = cd_[1, j, dst_last]
         w = width[j]
         fx += rfx * w
         fy += rfy * w
@@ -822,13 +797,15 @@ def _pass(
 
 @njit(cache=True, nogil=True)
 def _run(
-    u0x, u0y, s0, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz, IX, IY, J0, J1,
-    compliant, sxc, syc, d0x, d0y, slots, ux_o, uy_o, st_o, out, iters, maxit,
+    u0x, u0y, s0, c0, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz, IX, IY, J0, J1,
+    compliant, sxc, syc, d0x, d0y, slots, ux_o, uy_o, st_o, co_, out, iters, maxit,
 ):  # fmt: skip  # pragma: no cover
     """March all steps. out[k] = Fx, Fy, Mz, adhesion area, δx, δy at s_k (k >= 1); iters[k] =
     Newton passes of step k. Compliant carcass (4.45)-(4.49): solve δ = S Ft(δ) each step.
-    The fields of the steps with slots[k] >= 0 go to ux_o, uy_o (|v̄s| and the excess are
-    regenerated on demand by one :func:`_pass` from the previous step's field)."""
+    The fields of the steps with slots[k] >= 0 go to ux_o, uy_o (and the sliding state and the
+    return corrections to st_o, co_ when those have slots; |v̄s| and the excess are regenerated
+    on demand by one :func:`_pass` from the previous step's field). c0 (2, R, N): the return
+    corrections of the initial field (BDF2 when ``bdf``)."""
     dm = np.empty((1, 1, 1))
     ax = u0x.copy()
     ay = u0y.copy()
@@ -836,6 +813,8 @@ def _run(
     by = np.empty_like(ay)
     sa = s0.copy()
     sb = np.empty_like(sa)
+    ca = c0.copy()
+    cb = np.empty_like(ca)
     res = np.zeros(8)
     n = IX.shape[0]
     dx = d0x
@@ -847,9 +826,9 @@ def _run(
     for k in range(n):
         slot = slots[k + 1]
         if not compliant:
-            _pass(ax, ay, bx, by, sa, sb, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz,
-                  IX[k], IY[k], J0[k], J1[k], 0.0, 0.0, False, slot, False, ux_o, uy_o, dm, dm, st_o,
-                  res)  # fmt: skip
+            _pass(ax, ay, bx, by, sa, sb, ca, cb, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull,
+                  dl, qz, IX[k], IY[k], J0[k], J1[k], 0.0, 0.0, False, slot, False, ux_o, uy_o, dm, dm, st_o,
+                  co_, res)  # fmt: skip
             iters[k + 1] = 1
             Dx = 0.0
             Dy = 0.0
@@ -872,9 +851,9 @@ def _run(
             syp = 0.0
             it = 0
             while True:
-                _pass(ax, ay, bx, by, sa, sb, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz,
-                      IX[k], IY[k], J0[k], J1[k], Dx - dx, Dy - dy, True, slot, False, ux_o, uy_o, dm, dm,
-                      st_o, res)  # fmt: skip
+                _pass(ax, ay, bx, by, sa, sb, ca, cb, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi,
+                      nfull, dl, qz, IX[k], IY[k], J0[k], J1[k], Dx - dx, Dy - dy, True, slot, False, ux_o,
+                      uy_o, dm, dm, st_o, co_, res)  # fmt: skip
                 it += 1
                 # residual of (2.9): R = δ − S Ft(δ); Jacobian I − S dFt/dδ
                 rx = Dx - sxc * res[0]
@@ -925,9 +904,13 @@ def _run(
         ts_ = sa
         sa = sb
         sb = ts_
+        tc_ = ca
+        ca = cb
+        cb = tc_
     u0x[:, :] = ax
     u0y[:, :] = ay
     s0[:, :] = sa
+    c0[:, :, :] = ca
 
 
 # ============================================================================ initial conditions
@@ -994,6 +977,21 @@ def _const_integrals(h: float, sx: float, sy: float, ph: float) -> tuple[float, 
 
 
 _NO_STATE = np.zeros((1, 1, 1))
+_NO_CORR = np.zeros((1, 1, 1, 1))
+
+
+def _rotating(params: TyreParams, ph: np.ndarray, sig: np.ndarray | None = None) -> bool:
+    """Whether the sliding direction can rotate (then the BDF2 friction step is used, as in
+    :func:`patchviz.core.steady.march`): an anisotropic tread, spin, a compliant carcass, or a
+    slip σ (rows of ``sig``, the program's step integrals) whose direction changes."""
+    if params.kx != params.ky or np.any(np.asarray(ph) != 0.0) or not params.rigid_carcass:
+        return True
+    if sig is None or sig.shape[0] < 2:
+        return False
+    n = np.hypot(sig[:, 0], sig[:, 1])
+    k = int(np.argmax(n))
+    cross = sig[:, 0] * sig[k, 1] - sig[:, 1] * sig[k, 0]
+    return bool(np.any(np.abs(cross) > 1e-12 * n * max(n[k], 1e-300)))
 
 
 def _steady_state(
@@ -1009,11 +1007,14 @@ def _steady_state(
     o = [np.empty((1,) + grid.shape) for _ in range(4)]
     st = (np.asarray(r["excess"]) > 0.0).astype(float)
     sb = np.empty_like(st)
-    _pass(ux, uy, bx, by, st, sb, float(params.kx), float(params.ky), *friction_face(params, Vr),
-          adhesion_tolerance(params), grid.h, grid.xL, grid.eta, grid.width, grid.xi, grid.n_full,
-          grid.partial, grid.qz_march, *_const_integrals(grid.h, sx, sy, ph), 0.0, 0.0, False, 0, True,
-          o[0], o[1], o[2], o[3], _NO_STATE, res)  # fmt: skip
-    return o[0][0], o[1][0], o[2][0], o[3][0], res[:4].copy(), sb
+    c = np.ascontiguousarray(np.stack([r["cx"], r["cy"]]), dtype=float)
+    cb = np.empty_like(c)
+    _pass(ux, uy, bx, by, st, sb, c, cb, _rotating(params, np.array([ph])), float(params.kx),
+          float(params.ky), *friction_face(params, Vr), adhesion_tolerance(params), grid.h, grid.xL,
+          grid.eta, grid.width, grid.xi, grid.n_full, grid.partial, grid.qz_march,
+          *_const_integrals(grid.h, sx, sy, ph), 0.0, 0.0, False, 0, True, o[0], o[1], o[2], o[3],
+          _NO_STATE, _NO_CORR, res)  # fmt: skip
+    return o[0][0], o[1][0], o[2][0], o[3][0], res[:4].copy(), sb, cb
 
 
 def steady_field(
@@ -1033,7 +1034,7 @@ def steady_field(
     forces with the transient quadrature (the field is unchanged by it: it is steady).
     """
     sx, sy, ph = (_finite(n, v) for n, v in (("sigma_x", sigma_x), ("sigma_y", sigma_y), ("phi", phi)))
-    ux, uy, _, _, res, _ = _steady_state(params, grid, sx, sy, ph, Vr)
+    ux, uy, _, _, res, _, _ = _steady_state(params, grid, sx, sy, ph, Vr)
     return ux, uy, res[:3].copy()
 
 
@@ -1170,6 +1171,8 @@ class TransientResult:
     equations: tuple[str, ...] = EQUATIONS
     field_state: np.ndarray = field(default_factory=lambda: np.empty((0, 1, 1)))
     Vr: float | None = None
+    bdf: bool = False
+    field_correction: np.ndarray = field(default_factory=lambda: np.empty((0, 2, 1, 1)))
 
     @property
     def t(self) -> np.ndarray | None:
@@ -1213,10 +1216,11 @@ class TransientResult:
         ex, ey = (float(d[0]), float(d[1])) if self.compliant else (0.0, 0.0)
         ix, iy, j0, j1 = (float(v) for v in self.step_inputs[step - 1])
         st = self.field_state[src] if self.field_state.shape[0] else np.zeros(g.shape)
-        _pass(self.field_ux[src], self.field_uy[src], bx, by, st, np.empty(g.shape), float(p.kx), float(p.ky),
-              *friction_face(p, self.Vr), adhesion_tolerance(p), g.h, g.xL, g.eta, g.width, g.xi, g.n_full,
-              g.partial, g.qz_march, ix, iy, j0, j1, ex, ey, False, 0, True, o[0], o[1], o[2], o[3],
-              _NO_STATE, np.zeros(8))  # fmt: skip
+        c = self.field_correction[src] if self.field_correction.shape[0] else np.zeros((2,) + g.shape)
+        _pass(self.field_ux[src], self.field_uy[src], bx, by, st, np.empty(g.shape), c, np.empty_like(c),
+              self.bdf, float(p.kx), float(p.ky), *friction_face(p, self.Vr), adhesion_tolerance(p), g.h,
+              g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march, ix, iy, j0, j1, ex, ey, False, 0,
+              True, o[0], o[1], o[2], o[3], _NO_STATE, _NO_CORR, np.zeros(8))  # fmt: skip
         return ux, uy, o[2][0], o[3][0]
 
     @cached_property
@@ -1439,7 +1443,8 @@ def _initial(
         z = np.zeros(shape)
         ex = np.full(shape, -np.inf) if math.isinf(params.mu) else -lim - tol
         return dict(ux=z, uy=z.copy(), vs=z.copy(), ex=ex, f=np.zeros(3), aad=float(w.sum()),
-                    delta=(0.0, 0.0), label="undeformed", st=np.zeros(shape))  # fmt: skip
+                    delta=(0.0, 0.0), label="undeformed", st=np.zeros(shape),
+                    c=np.zeros((2,) + shape))  # fmt: skip
     if isinstance(initial, InitialField):
         ux = np.asarray(initial.ux, dtype=float)
         uy = np.asarray(initial.uy, dtype=float)
@@ -1466,14 +1471,14 @@ def _initial(
             ex = np.minimum(qn - lim - tol, 0.0)
         return dict(ux=ux, uy=uy, vs=np.zeros(shape), ex=ex, f=_trapezoid_forces(params, grid, ux, uy),
                     aad=float((w * (ex <= 0.0)).sum()), delta=None, label="field",
-                    st=np.zeros(shape))  # fmt: skip
+                    st=np.zeros(shape), c=np.zeros((2,) + shape))  # fmt: skip
     if isinstance(initial, (tuple, list)) and len(initial) == 2 and isinstance(initial[0], str):
         if initial[0] != "steady":
             raise bad
         sl = _triple("initial steady slips", initial[1])
-        ux, uy, vs, ex, res, st = _steady_state(params, grid, *sl, Vr=Vr)
+        ux, uy, vs, ex, res, st, c = _steady_state(params, grid, *sl, Vr=Vr)
         return dict(ux=ux, uy=uy, vs=vs, ex=ex, f=res[:3].copy(), aad=float(res[3]), delta=None,
-                    label=f"steady{sl}", st=st)  # fmt: skip
+                    label=f"steady{sl}", st=st, c=c)  # fmt: skip
     raise bad
 
 
@@ -1554,10 +1559,16 @@ def solve_transient(
     sts = np.zeros(fshape) if memory else _NO_STATE
     if memory and slots[0] >= 0:
         sts[0] = ini["st"]
+    bdf = _rotating(params, J0, np.column_stack([IX, IY]))
+    state_c = np.ascontiguousarray(ini["c"], dtype=float).copy()
+    cos = np.zeros((fshape[0], 2) + g.shape) if (bdf and K2 > 0) else _NO_CORR
+    if bdf and slots[0] >= 0:
+        cos[0] = ini["c"]
     _run(
-        state_x, state_y, state_s, float(params.kx), float(params.ky), fkind, fp, adhesion_tolerance(params),
-        h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march, IX, IY, J0, J1,
-        compliant, Sx, Sy, float(d0[0]), float(d0[1]), slots, uxs, uys, sts, out, iters, 50,
+        state_x, state_y, state_s, state_c, bdf, float(params.kx), float(params.ky), fkind, fp,
+        adhesion_tolerance(params), h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march,
+        IX, IY, J0, J1, compliant, Sx, Sy, float(d0[0]), float(d0[1]), slots, uxs, uys, sts, cos, out,
+        iters, 50,
     )  # fmt: skip
     area = float(np.where(g.valid, g.weights, 0.0).sum())
     sx_, sy_, ph_ = program.at(s)
@@ -1573,6 +1584,7 @@ def solve_transient(
     if K2 == 0:
         uxs = uys = np.empty((0,) + g.shape)
     field_state = sts if (memory and K2 > 0) else np.empty((0,) + g.shape)
+    field_corr = cos if (bdf and K2 > 0) else np.empty((0, 2) + g.shape)
     label = ini["label"]
     return TransientResult(
         params=params, program=program, grid=g, initial=label, s=s, Fx=out[:, 0].copy(),
@@ -1580,6 +1592,7 @@ def solve_transient(
         adhesion_fraction=out[:, 3] / area, newton_iterations=iters, stored_steps=steps, field_slots=slots,
         field_ux=uxs, field_uy=uys, step_inputs=np.column_stack([IX, IY, J0, J1]), initial_vs=ini["vs"],
         initial_excess=ini["ex"], field_state=field_state, Vr=None if Vr is None else float(Vr),
+        bdf=bdf, field_correction=field_corr,
     )  # fmt: skip
 
 

@@ -36,6 +36,7 @@ import math
 from numba import njit
 
 COULOMB, STATIC_KINETIC, VELOCITY = 0, 1, 2
+_THIRD = 1.0 / 3.0  # a product, not a division, in the hot loops
 
 
 @njit(cache=True, nogil=True)
@@ -166,24 +167,45 @@ def unpack(p):  # pragma: no cover
 @njit(cache=True, nogil=True)
 def return_map_s(kind, p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac):  # pragma: no cover
     """:func:`return_map` with the parameters as scalars (no array crosses the call)."""
+    if kind != VELOCITY:
+        return _rate_independent(kind, p0, p1, tx, ty, tx, ty, False, q, kx, ky, tol, sl_prev, jac)
+    return _velocity(p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _rate_independent(kind, p0, p1, tx, ty, bx, by, use_b, q, kx, ky, tol, sl_prev, jac):  # pragma: no cover
+    """COULOMB and STATIC_KINETIC: the adhesion test (2.2a) on the one-step trial t, then the
+    return mapping onto |K u| = L of t, or of the BDF2 trial b when ``use_b`` and b lies
+    outside the bound (:func:`return_map2_s`)."""
     qtx = kx * tx
     qty = ky * ty
     qn = math.sqrt(qtx * qtx + qty * qty)
     if kind == COULOMB:
         lim = math.inf if p0 == math.inf else p0 * q
-        e = qn - lim - tol
-        if e <= 0.0:
-            return tx, ty, e, False, 1.0, 0.0, 0.0, 1.0
-        ux, uy, a, b, c, d = _project(tx, ty, qn, lim, kx, ky, jac)
-        return ux, uy, e, True, a, b, c, d
-    if kind == STATIC_KINETIC:
+        L = lim
+    else:
         lim = (p1 if sl_prev else p0) * q
-        e = qn - lim - tol
-        if e <= 0.0:
-            return tx, ty, e, False, 1.0, 0.0, 0.0, 1.0
-        ux, uy, a, b, c, d = _project(tx, ty, qn, p1 * q, kx, ky, jac)
-        return ux, uy, e, True, a, b, c, d
-    # VELOCITY (isotropic tread): p = μs, μk, v_S, δ, Vr
+        L = p1 * q
+    e = qn - lim - tol
+    if e <= 0.0:
+        return tx, ty, e, False, 1.0, 0.0, 0.0, 1.0
+    if use_b:
+        gx = kx * bx
+        gy = ky * by
+        bn = math.sqrt(gx * gx + gy * gy)
+        if bn > L:  # else the step holds a re-adhesion point: the plain step
+            ux, uy, a, b, c, d = _project(bx, by, bn, L, kx, ky, jac)
+            return ux, uy, e, True, a, b, c, d
+    ux, uy, a, b, c, d = _project(tx, ty, qn, L, kx, ky, jac)
+    return ux, uy, e, True, a, b, c, d
+
+
+@njit(cache=True, nogil=True)
+def _velocity(p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac):  # pragma: no cover
+    """VELOCITY (isotropic tread): p = μs, μk, v_S, δ, Vr; see the module."""
+    qtx = kx * tx
+    qty = ky * ty
+    qn = math.sqrt(qtx * qtx + qty * qty)
     mu_k = p0 if p2 == math.inf else p1
     lim = (mu_k if sl_prev else p0) * q
     e = qn - lim - tol
@@ -234,4 +256,26 @@ def bdf2_trial(tx, ty, cx, cy, h):  # pragma: no cover
 
     (tx, ty): the one-step trial (m); (cx, cy): the previous step's correction (m); h: the step
     (m)."""
-    return tx + cx / 3.0, ty + cy / 3.0, h * (2.0 / 3.0)
+    return tx + cx * _THIRD, ty + cy * _THIRD, h * (2.0 / 3.0)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def return_map2_s(
+    kind, p0, p1, p2, p3, p4, tx, ty, cx, cy, q, kx, ky, h, tol, sl_prev, jac, bdf
+):  # pragma: no cover
+    """:func:`return_map_s` with the second-order (BDF2) friction step (docs/NUMERICS.md); the
+    face the kernels call (inlined, so the hot loops pay no call).
+
+    (tx, ty) is the one-step trial u_i + ∫r (m) and (cx, cy) the previous step's return
+    correction u_i − t_i (m; 0 after an adhering step or at the first step). The adhesion test
+    and the excess e use the one-step trial (2.2a), as in :func:`return_map_s`; when ``bdf`` and
+    the bristle slides, the deflection is the return mapping of the BDF2 trial
+    (:func:`bdf2_trial`) instead, for the rate-independent laws (COULOMB, STATIC_KINETIC), with
+    its tangent for ``jac``. The speed-dependent law, a first sliding step (c = 0) and a BDF2
+    trial inside the bound (re-adhesion within the step) keep the plain step. Returns the tuple
+    of :func:`return_map_s`; the step's new correction is u − t."""
+    if kind != VELOCITY:
+        use_b = bdf and (cx != 0.0 or cy != 0.0)
+        bx, by, _ = bdf2_trial(tx, ty, cx, cy, h)
+        return _rate_independent(kind, p0, p1, tx, ty, bx, by, use_b, q, kx, ky, tol, sl_prev, jac)
+    return _velocity(p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac)

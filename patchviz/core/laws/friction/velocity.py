@@ -3,7 +3,8 @@ sliding speed (m/s) = Vr·|v̄s| with the rolling speed Vr (m/s) and the nondime
 micro-sliding velocity v̄s (3.10). Adhesion holds up to μs·qz; the return mapping solves the
 scalar equation |K u| = μ(Vr|u − u_t|/h)·qz per sliding bristle (see
 :func:`patchviz.core.laws.friction.compiled.return_map`). v_S → ∞ gives Coulomb with μs,
-μs = μk Coulomb with μk. Compiled: kind VELOCITY, p = [μs, μk, v_S, δ, Vr]."""
+μs = μk Coulomb with μk. Compiled: kind VELOCITY, p = [μs, μk, v_S, δ, Vr]; kind COULOMB,
+p = [μ], when one coefficient is in effect."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import numpy as np
 
 from ..spec import LawSpec, Param, register
 from .base import FrictionLaw, TwoCoefficients
+from .coulomb import COULOMB
 
 VELOCITY = 2
 
@@ -52,4 +54,6 @@ class Velocity(TwoCoefficients, FrictionLaw):
         return self.mu_k + (self.mu_s - self.mu_k) * np.exp(-((v / self.v_S) ** self.delta))
 
     def compiled(self, Vr: float) -> tuple[int, np.ndarray]:
+        if self.is_coulomb:  # one coefficient in effect: Coulomb's kind (and its BDF2 step)
+            return COULOMB, np.array([self.mu_min])
         return VELOCITY, np.array([self.mu_s, self.mu_k, self.v_S, self.delta, float(Vr)])
