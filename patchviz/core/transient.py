@@ -532,7 +532,7 @@ def _resolve_grid(params: TyreParams, grid: Any, n_xi: int, n_eta: int) -> Trans
 @njit(cache=True, nogil=True)
 def _pass(
     sx_, sy_, dx_, dy_, ss_, ds_, cs_, cd_, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl,
-    qz, ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, st_o, co_, res,
+    qz, ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, st_o, res,
 ):  # fmt: skip  # pragma: no cover
     """One step of length h: node i of dst at s + h from node i − 1 of src at s (exact transport).
 
@@ -540,8 +540,7 @@ def _pass(
     state (1: slid at its last step) of the bristles of src and dst (laws with memory); with
     slot >= 0 and st_o of more than one slot, the new state goes to st_o[slot]. cs_, cd_ (2, R, N)
     are the return corrections u − u_trial of src and dst, read by the BDF2 friction step when
-    ``bdf`` (:func:`patchviz.core.laws.friction.compiled.bdf2_trial`); with slot >= 0 and co_ of
-    more than one slot the new ones go to co_[slot].
+    ``bdf`` (:func:`patchviz.core.laws.friction.compiled.bdf2_trial`).
 
     ix, iy, j0, j1: ∫σx, ∫σy, ∫ϕ, ∫ϕ(s′ − s) over the step; (ex, ey) = δ(s + h) − δ(s) (m), so
     that ∫σ′ ds = ∫σ ds − (ex, ey) (1.13). res = Fx, Fy, Mz, adhesion area, and, if ``jac``,
@@ -553,7 +552,6 @@ def _pass(
     f0, f1, f2, f3, f4 = unpack(fp)
     unlimited = fkind == 0 and math.isinf(f0)
     keep = st_o.shape[2] == nn  # a state array (not the (1, 1, 1) placeholder)
-    keep_c = co_.shape[3] == nn
     fx = 0.0
     fy = 0.0
     mz = 0.0
@@ -579,9 +577,6 @@ def _pass(
         if slot >= 0:
             ux_o[slot, j, 0] = 0.0
             uy_o[slot, j, 0] = 0.0
-            if keep_c:
-                co_[slot, 0, j, 0] = 0.0
-                co_[slot, 1, j, 0] = 0.0
             if full:
                 vs_o[slot, j, 0] = 0.0
                 ex_o[slot, j, 0] = 0.0
@@ -752,9 +747,6 @@ def _pass(
                 uy_o[slot, j, i] = uy
                 if keep:
                     st_o[slot, j, i] = ds_[j, i]
-                if keep_c:
-                    co_[slot, 0, j, i] = cd_[0, j, i]
-                    co_[slot, 1, j, i] = cd_[1, j, i]
                 if full:
                     vs_o[slot, j, i] = vs
                     ex_o[slot, j, i] = e
@@ -764,9 +756,6 @@ def _pass(
             for i in range(dst_last + 1, nn):  # padding: copies of the trailing node
                 if keep:
                     st_o[slot, j, i] = st_o[slot, j, dst_last]
-                if keep_c:
-                    co_[slot, 0, j, i] = co_[slot, 0, j, dst_last]
-                    co_[slot, 1, j, i] = co_[slot, 1, j, dst_last]
                 ux_o[slot, j, i] = ux_o[slot, j, dst_last]
                 uy_o[slot, j, i] = uy_o[slot, j, dst_last]
                 if full:
@@ -798,14 +787,14 @@ def _pass(
 @njit(cache=True, nogil=True)
 def _run(
     u0x, u0y, s0, c0, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz, IX, IY, J0, J1,
-    compliant, sxc, syc, d0x, d0y, slots, ux_o, uy_o, st_o, co_, out, iters, maxit,
+    compliant, sxc, syc, d0x, d0y, slots, ux_o, uy_o, st_o, out, iters, maxit,
 ):  # fmt: skip  # pragma: no cover
     """March all steps. out[k] = Fx, Fy, Mz, adhesion area, δx, δy at s_k (k >= 1); iters[k] =
     Newton passes of step k. Compliant carcass (4.45)-(4.49): solve δ = S Ft(δ) each step.
-    The fields of the steps with slots[k] >= 0 go to ux_o, uy_o (and the sliding state and the
-    return corrections to st_o, co_ when those have slots; |v̄s| and the excess are regenerated
-    on demand by one :func:`_pass` from the previous step's field). c0 (2, R, N): the return
-    corrections of the initial field (BDF2 when ``bdf``)."""
+    The fields of the steps with slots[k] >= 0 go to ux_o, uy_o (and the sliding state to st_o
+    when it has slots; |v̄s| and the excess are regenerated on demand by :func:`_pass` from the
+    previous steps' fields). c0 (2, R, N): the return corrections of the initial field (read by
+    the BDF2 step when ``bdf``)."""
     dm = np.empty((1, 1, 1))
     ax = u0x.copy()
     ay = u0y.copy()
@@ -828,7 +817,7 @@ def _run(
         if not compliant:
             _pass(ax, ay, bx, by, sa, sb, ca, cb, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull,
                   dl, qz, IX[k], IY[k], J0[k], J1[k], 0.0, 0.0, False, slot, False, ux_o, uy_o, dm, dm, st_o,
-                  co_, res)  # fmt: skip
+                  res)  # fmt: skip
             iters[k + 1] = 1
             Dx = 0.0
             Dy = 0.0
@@ -853,7 +842,7 @@ def _run(
             while True:
                 _pass(ax, ay, bx, by, sa, sb, ca, cb, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi,
                       nfull, dl, qz, IX[k], IY[k], J0[k], J1[k], Dx - dx, Dy - dy, True, slot, False, ux_o,
-                      uy_o, dm, dm, st_o, co_, res)  # fmt: skip
+                      uy_o, dm, dm, st_o, res)  # fmt: skip
                 it += 1
                 # residual of (2.9): R = δ − S Ft(δ); Jacobian I − S dFt/dδ
                 rx = Dx - sxc * res[0]
@@ -977,7 +966,6 @@ def _const_integrals(h: float, sx: float, sy: float, ph: float) -> tuple[float, 
 
 
 _NO_STATE = np.zeros((1, 1, 1))
-_NO_CORR = np.zeros((1, 1, 1, 1))
 
 
 def _rotating(params: TyreParams, ph: np.ndarray, sig: np.ndarray | None = None) -> bool:
@@ -1013,7 +1001,7 @@ def _steady_state(
           float(params.ky), *friction_face(params, Vr), adhesion_tolerance(params), grid.h, grid.xL,
           grid.eta, grid.width, grid.xi, grid.n_full, grid.partial, grid.qz_march,
           *_const_integrals(grid.h, sx, sy, ph), 0.0, 0.0, False, 0, True, o[0], o[1], o[2], o[3],
-          _NO_STATE, _NO_CORR, res)  # fmt: skip
+          _NO_STATE, res)  # fmt: skip
     return o[0][0], o[1][0], o[2][0], o[3][0], res[:4].copy(), sb, cb
 
 
@@ -1172,7 +1160,7 @@ class TransientResult:
     field_state: np.ndarray = field(default_factory=lambda: np.empty((0, 1, 1)))
     Vr: float | None = None
     bdf: bool = False
-    field_correction: np.ndarray = field(default_factory=lambda: np.empty((0, 2, 1, 1)))
+    initial_correction: np.ndarray = field(default_factory=lambda: np.empty((2, 0, 0)))
 
     @property
     def t(self) -> np.ndarray | None:
@@ -1212,16 +1200,44 @@ class TransientResult:
         src = self.field_slots[step - 1]
         o = [np.empty((1,) + g.shape) for _ in range(4)]
         bx, by = np.empty(g.shape), np.empty(g.shape)
-        d = self.delta[step] - self.delta[step - 1]
-        ex, ey = (float(d[0]), float(d[1])) if self.compliant else (0.0, 0.0)
-        ix, iy, j0, j1 = (float(v) for v in self.step_inputs[step - 1])
         st = self.field_state[src] if self.field_state.shape[0] else np.zeros(g.shape)
-        c = self.field_correction[src] if self.field_correction.shape[0] else np.zeros((2,) + g.shape)
+        c = self._correction(step - 1)
         _pass(self.field_ux[src], self.field_uy[src], bx, by, st, np.empty(g.shape), c, np.empty_like(c),
               self.bdf, float(p.kx), float(p.ky), *friction_face(p, self.Vr), adhesion_tolerance(p), g.h,
-              g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march, ix, iy, j0, j1, ex, ey, False, 0,
-              True, o[0], o[1], o[2], o[3], _NO_STATE, _NO_CORR, np.zeros(8))  # fmt: skip
+              g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march, *self._step_args(step), False, 0,
+              True, o[0], o[1], o[2], o[3], _NO_STATE, np.zeros(8))  # fmt: skip
         return ux, uy, o[2][0], o[3][0]
+
+    def _step_args(self, step: int) -> tuple[float, ...]:
+        """∫σx, ∫σy, ∫ϕ, ∫ϕ(s′ − s) and the carcass increment (δx, δy) of the step to ``step``."""
+        d = self.delta[step] - self.delta[step - 1]
+        ex, ey = (float(d[0]), float(d[1])) if self.compliant else (0.0, 0.0)
+        return (*(float(v) for v in self.step_inputs[step - 1]), ex, ey)
+
+    def _correction(self, step: int) -> np.ndarray:
+        """The return corrections u − u_trial (2, n_eta, n_nodes) of a kept step, which the BDF2
+        step after it reads: the one-step trials are regenerated from the field two steps back
+        (kept for that when the run uses BDF2) and subtracted from the stored field."""
+        g = self.grid
+        if not self.bdf:
+            return np.zeros((2,) + g.shape)
+        if step == 0:
+            return self.initial_correction
+        p = self.params
+        src, dst = self.field_slots[step - 1], self.field_slots[step]
+        o = [np.empty((1,) + g.shape) for _ in range(4)]
+        c = np.zeros((2,) + g.shape)
+        cd = np.empty_like(c)
+        st = self.field_state[src] if self.field_state.shape[0] else np.zeros(g.shape)
+        _pass(self.field_ux[src], self.field_uy[src], np.empty(g.shape), np.empty(g.shape), st,
+              np.empty(g.shape), c, cd, False, float(p.kx), float(p.ky), *friction_face(p, self.Vr),
+              adhesion_tolerance(p), g.h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march,
+              *self._step_args(step), False, 0, False, o[0], o[1], o[2], o[3], _NO_STATE,
+              np.zeros(8))  # fmt: skip
+        # u − t = (u_pass − t) + (u_stored − u_pass): the trial does not depend on the correction
+        cd[0] += self.field_ux[dst] - o[0][0]
+        cd[1] += self.field_uy[dst] - o[1][0]
+        return cd
 
     @cached_property
     def _vs_excess(self) -> tuple[np.ndarray, np.ndarray]:
@@ -1387,7 +1403,9 @@ class TransientResult:
 
 
 # ============================================================================ solver
-def _store_slots(store: Any, n: int, s: np.ndarray, nodes: int) -> tuple[np.ndarray, np.ndarray]:
+def _store_slots(
+    store: Any, n: int, s: np.ndarray, nodes: int, back: int = 1
+) -> tuple[np.ndarray, np.ndarray]:
     if store is True or (isinstance(store, str) and store == "all"):
         steps = np.arange(n + 1)
     elif store is False or store is None or (isinstance(store, str) and store == "none"):
@@ -1411,8 +1429,12 @@ def _store_slots(store: Any, n: int, s: np.ndarray, nodes: int) -> tuple[np.ndar
                 f"store = {list(vals)!r} has distances out of range; valid range: [0, {s[-1]:.6g}] m"
             )
         steps = np.unique(np.clip(np.rint(vals / (s[1] - s[0])).astype(np.int64), 0, n))
-    # the step before each stored one is kept too: vs and the excess are regenerated from it
-    keep = np.union1d(steps, steps[steps >= 1] - 1).astype(np.int64)
+    # the ``back`` steps before each stored one are kept too: vs and the excess are regenerated
+    # from the step before (and, with BDF2, its return corrections from the one before that)
+    keep = steps
+    for d in range(1, back + 1):
+        keep = np.union1d(keep, steps[steps >= d] - d)
+    keep = keep.astype(np.int64)
     if keep.size * nodes > MAX_STORED_NODES:
         raise ValueError(
             f"store = {store!r} keeps {keep.size} steps of {nodes} nodes ({keep.size * nodes} values per "
@@ -1541,7 +1563,8 @@ def solve_transient(
         d0 = (Sx * f0[0], Sy * f0[1])  # carcass in equilibrium with the initial tread field (2.9)
     else:
         d0 = ini["delta"]  # undeformed: δ(0) = 0
-    slots, steps = _store_slots(store, n, s, int(np.prod(g.shape)))
+    bdf = _rotating(params, J0, np.column_stack([IX, IY]))
+    slots, steps = _store_slots(store, n, s, int(np.prod(g.shape)), back=2 if bdf else 1)
     K2 = int((slots >= 0).sum())
     fshape = (max(K2, 1),) + g.shape
     uxs, uys = np.empty(fshape), np.empty(fshape)
@@ -1559,15 +1582,11 @@ def solve_transient(
     sts = np.zeros(fshape) if memory else _NO_STATE
     if memory and slots[0] >= 0:
         sts[0] = ini["st"]
-    bdf = _rotating(params, J0, np.column_stack([IX, IY]))
     state_c = np.ascontiguousarray(ini["c"], dtype=float).copy()
-    cos = np.zeros((fshape[0], 2) + g.shape) if (bdf and K2 > 0) else _NO_CORR
-    if bdf and slots[0] >= 0:
-        cos[0] = ini["c"]
     _run(
         state_x, state_y, state_s, state_c, bdf, float(params.kx), float(params.ky), fkind, fp,
         adhesion_tolerance(params), h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march,
-        IX, IY, J0, J1, compliant, Sx, Sy, float(d0[0]), float(d0[1]), slots, uxs, uys, sts, cos, out,
+        IX, IY, J0, J1, compliant, Sx, Sy, float(d0[0]), float(d0[1]), slots, uxs, uys, sts, out,
         iters, 50,
     )  # fmt: skip
     area = float(np.where(g.valid, g.weights, 0.0).sum())
@@ -1584,7 +1603,6 @@ def solve_transient(
     if K2 == 0:
         uxs = uys = np.empty((0,) + g.shape)
     field_state = sts if (memory and K2 > 0) else np.empty((0,) + g.shape)
-    field_corr = cos if (bdf and K2 > 0) else np.empty((0, 2) + g.shape)
     label = ini["label"]
     return TransientResult(
         params=params, program=program, grid=g, initial=label, s=s, Fx=out[:, 0].copy(),
@@ -1592,7 +1610,7 @@ def solve_transient(
         adhesion_fraction=out[:, 3] / area, newton_iterations=iters, stored_steps=steps, field_slots=slots,
         field_ux=uxs, field_uy=uys, step_inputs=np.column_stack([IX, IY, J0, J1]), initial_vs=ini["vs"],
         initial_excess=ini["ex"], field_state=field_state, Vr=None if Vr is None else float(Vr),
-        bdf=bdf, field_correction=field_corr,
+        bdf=bdf, initial_correction=np.ascontiguousarray(ini["c"], dtype=float),
     )  # fmt: skip
 
 
