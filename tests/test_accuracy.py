@@ -1,6 +1,6 @@
-"""Accuracy of the classic numerical march where the sliding direction rotates (spin, an
-anisotropic tread): observed order of convergence and the error at the default grid 100 × 40
-against converged references (fine grid + Richardson, docs/NUMERICS.md), and the
+"""Accuracy of the classic numerical march and of the transient where the sliding direction
+rotates (spin, an anisotropic tread): observed order of convergence and the error at the default
+grid 100 × 40 against converged references (fine grid + Richardson, docs/NUMERICS.md), and the
 ``[solve] richardson`` key.
 """
 
@@ -16,6 +16,7 @@ from patchviz import cli
 from patchviz.core import table_6_1
 from patchviz.core.grid import make_grid
 from patchviz.core.steady import march
+from patchviz.core.transient import TransientInput, solve_transient
 from patchviz.scenario import default_scenario
 
 NS = [200, 400, 800, 1600]  # cells per row of the convergence study (40 rows)
@@ -151,3 +152,37 @@ def test_richardson_on_the_command_line(capsys):
     err = capsys.readouterr().err
     assert rc == 2
     assert len(err.strip().splitlines()) == 1 and "solve.richardson = 2" in err
+
+
+# ---------------------------------------------------------------------------- transient (Ch. 4)
+def transient_forces(params, sl, n_xi, sbar=(0.5, 1.0), n_eta=8):
+    """(Fx, Fy, Mz) at s = s̄·2a of a step input from the undeformed tyre (rows fixed)."""
+    r = solve_transient(params, TransientInput.step(*sl), max(sbar) * 2 * params.a, n_xi=n_xi, n_eta=n_eta,
+                        store="none")  # fmt: skip
+    k = [int(round(sb * n_xi)) for sb in sbar]
+    return np.column_stack([r.Fx[k], r.Fy[k], r.Mz[k]])
+
+
+@pytest.mark.parametrize(
+    "shape, compliant, ratio, sx, sy",
+    [("rectangular", False, 100.0, 0.0, 0.0), ("elliptical", False, 10.0, 0.02, 0.05),
+     ("rectangular", True, 2.0, 0.0, 0.0)],
+    ids=["rect-spin-100", "ellipse-combined-10", "compliant-spin-2"],
+)  # fmt: skip
+def test_transient_second_order_with_spin(shape, compliant, ratio, sx, sy):
+    """The transient marches with the same BDF2 friction step: observed order >= 1.8 in the
+    cell (= step) size with spin, rigid and compliant carcass, and at n_xi = 100 forces within
+    0.1 % of μFz, Mz within 0.2 % of μFz·a of the converged transient (the plain return mapping
+    was first order here)."""
+    p = table_6_1(shape, compliant=compliant)
+    sl = (sx, sy, ratio * p.phi_cr)
+    ref = (4.0 * transient_forces(p, sl, 1600) - transient_forces(p, sl, 800)) / 3.0
+    ns = [100, 200, 400]
+    s = p.mu * p.Fz
+    errs = []
+    for n in ns:
+        d = transient_forces(p, sl, n) - ref
+        errs.append(np.max((np.abs(d[:, 0]) + np.abs(d[:, 1])) / s + np.abs(d[:, 2]) / (s * p.a)))
+        if n == 100:
+            assert np.abs(d[:, :2]).max() < 1e-3 * s and np.abs(d[:, 2]).max() < 2e-3 * s * p.a, d
+    assert observed_order(ns, errs) >= 1.8, errs
