@@ -10,7 +10,12 @@ to the trailing edge ξT(η) on the grid of :mod:`patchviz.core.grid`. One step 
    exact return mapping of the Coulomb flow rule: if |K_t u_trial| <= μ qz the bristle adheres,
    otherwise u = u_trial + h v̄s with K_t u = −μ qz v̄s/|v̄s|, i.e. u = (I + λK_t)⁻¹ u_trial with
    λ >= 0 fixing |K_t u| = μ qz (radial return for an isotropic tread, a scalar Newton solve for
-   an anisotropic one).
+   an anisotropic one). This is the implicit Euler step of the sliding flow: exact while the
+   sliding direction is fixed, first order when it rotates (spin, anisotropic tread). There, a
+   sliding node whose predecessor slid is the same return mapping applied to the BDF2 trial
+   (4u_i − u_(i−1))/3 + (2h/3) r_(i+1) = t_(i+1) + (u_i − t_i)/3, t the one-step trial
+   (:func:`patchviz.core.laws.friction.compiled.bdf2_trial`), second order and L-stable
+   (docs/NUMERICS.md); the adhesion test keeps the one-step trial.
 
 Sliding therefore starts and stops by itself, and re-adhesion (the adhesion edges of pure spin,
 Sect. 3.4) comes out without being imposed. Forces and moment follow from (2.5) and (2.24) with
@@ -28,7 +33,15 @@ import numpy as np
 
 from .grid import PatchGrid, make_grid
 from .laws import DEFAULT_VR
-from .laws.friction.compiled import aniso_return_lambda, return_map, return_map_s, unpack  # noqa: F401
+from .laws.friction.compiled import (  # noqa: F401
+    VELOCITY,
+    aniso_return_lambda,
+    bdf2_trial,
+    return_map,
+    return_map2_s,
+    return_map_s,
+    unpack,
+)
 from .params import TyreParams
 from .result import (
     Edge,
@@ -49,24 +62,26 @@ EQUATIONS = ("2.2a", "2.2b", "2.3", "2.5", "2.24a", "2.24b", "3.10", "3.11", "3.
 
 @njit(cache=True, fastmath=False, nogil=True)
 def _march(
-    sx, sy, ph, kx, ky, fkind, fp, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, out, row_o
-):  # pragma: no cover
+    sx, sy, ph, kx, ky, fkind, fp, tol, xL, eta, h, width, qz, store, ux_o, uy_o, vs_o, ex_o, cx_o, cy_o,
+    out, row_o, order2,
+):  # fmt: skip  # pragma: no cover
     """Kernel: sx, sy, ph (B,); xL, eta, h, width (R,); qz (R, N+1) the node pressure (the bound of
     the friction law); (fkind, fp) the friction law's compiled face
     (:func:`patchviz.core.laws.friction.compiled.return_map`); out (B, 4) = Fx, Fy, Mz, A_adh;
-    row_o (B, R) = adhesion length of each row (m).
+    row_o (B, R) = adhesion length of each row (m). ``order2``: the second-order friction step
+    (BDF2, :func:`patchviz.core.laws.friction.compiled.bdf2_trial`) at the sliding nodes whose
+    predecessor slid, while the sliding direction can rotate (spin or an anisotropic tread);
+    False keeps the plain first-order return mapping everywhere (for convergence studies).
 
-    When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o (B, R, N+1) (ex = trial excess
-    |K u_trial| − (limit of adhesion) − tol, <= 0 in adhesion; ``tol`` absorbs round-off where
-    qz = 0).
+    When ``store`` the node fields go to ux_o, uy_o, vs_o, ex_o, cx_o, cy_o (B, R, N+1) (ex =
+    trial excess |K u_trial| − (limit of adhesion) − tol, <= 0 in adhesion; ``tol`` absorbs
+    round-off where qz = 0; (cx, cy) = u − u_trial, the return correction that the next BDF2
+    step reads, e.g. a transient started from this steady state).
     """
     nb = sx.shape[0]
     nr = qz.shape[0]
     nn = qz.shape[1]
-    coulomb = fkind == 0
     f0, f1, f2, f3, f4 = unpack(fp)
-    mu = f0
-    unlimited = math.isinf(mu)  # vanishing sliding (3.11): never sliding
     iso = kx == ky
     for b in range(nb):
         fx = 0.0
@@ -76,6 +91,9 @@ def _march(
         sxb = sx[b]
         syb = sy[b]
         phb = ph[b]
+        # the sliding direction can rotate (the speed-dependent law keeps the plain step: its
+        # steady march does not converge under refinement with either, docs/NUMERICS.md)
+        rot = order2 and fkind != VELOCITY and (phb != 0.0 or not iso)
         for j in range(nr):
             hj = h[j]
             wj = width[j]
@@ -84,12 +102,16 @@ def _march(
             dux = (sxb - phb * et) * hj  # (3.11) x-component, exact over the cell
             ux = 0.0
             uy = 0.0
+            cx = 0.0  # return correction u − t of the previous node (0 in adhesion)
+            cy = 0.0
             e_prev = 0.0
             if store:
                 ux_o[b, j, 0] = 0.0
                 uy_o[b, j, 0] = 0.0
                 vs_o[b, j, 0] = 0.0
                 ex_o[b, j, 0] = 0.0
+                cx_o[b, j, 0] = 0.0
+                cy_o[b, j, 0] = 0.0
             rfx = 0.0
             rfy = 0.0
             rmz = 0.0
@@ -101,33 +123,21 @@ def _march(
                 py = uy
                 tx = ux + dux
                 ty = uy + syb * hj + phb * hj * (xl - xim)  # (3.11) y-component
-                # adhesion (2.2a) or sliding (2.2b) by the friction law's exact return mapping
-                if coulomb:  # the COULOMB kind of return_map, inline in the hot loop
-                    qtx = kx * tx
-                    qty = ky * ty
-                    qn = math.sqrt(qtx * qtx + qty * qty)
-                    lim = math.inf if unlimited else mu * qz[j, i]
-                    e = qn - lim - tol
-                    sl = e > 0.0
-                    if not sl:
-                        ux = tx
-                        uy = ty
-                    elif iso:
-                        f = lim / qn
-                        ux = tx * f
-                        uy = ty * f
-                    elif lim <= 0.0:
-                        ux = 0.0
-                        uy = 0.0
+                # adhesion (2.2a) or sliding (2.2b) by the friction law's return mapping; where
+                # the previous node slid and the direction can rotate, a sliding node is the
+                # return mapping of the BDF2 trial (second order, docs/NUMERICS.md)
+                ux, uy, e, sl, _, _, _, _ = return_map2_s(
+                    fkind, f0, f1, f2, f3, f4, tx, ty, cx, cy, qz[j, i], kx, ky, hj, tol, sl, False, rot
+                )
+                vs = 0.0
+                if store and sl:  # |v̄s| (3.10) of the step taken
+                    if rot and (cx != 0.0 or cy != 0.0):
+                        bx, by, hb = bdf2_trial(tx, ty, cx, cy, hj)
+                        vs = math.sqrt((ux - bx) ** 2 + (uy - by) ** 2) / hb
                     else:
-                        lam = aniso_return_lambda(tx, ty, kx, ky, lim)
-                        ux = tx / (1.0 + lam * kx)
-                        uy = ty / (1.0 + lam * ky)
-                else:
-                    ux, uy, e, sl, _, _, _, _ = return_map_s(
-                        fkind, f0, f1, f2, f3, f4, tx, ty, qz[j, i], kx, ky, hj, tol, sl, False
-                    )
-                vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj if sl else 0.0  # |v̄s|, (3.10)
+                        vs = math.sqrt((ux - tx) ** 2 + (uy - ty) ** 2) / hj
+                cx = ux - tx
+                cy = uy - ty
                 # cell quadrature: trapezoid, split at the sliding edge (2.22) when one lies in
                 # the cell (the integrand has a kink there); adhesion share by linear
                 # interpolation of the excess
@@ -164,6 +174,8 @@ def _march(
                     uy_o[b, j, i] = uy
                     vs_o[b, j, i] = vs
                     ex_o[b, j, i] = e
+                    cx_o[b, j, i] = cx
+                    cy_o[b, j, i] = cy
             aw = hj * wj
             row_o[b, j] = radh * hj
             fx += rfx * aw
@@ -223,24 +235,27 @@ def march(
     grid: PatchGrid,
     store: bool = False,
     Vr: float | None = None,
+    second_order: bool = True,
 ) -> dict[str, np.ndarray]:
     """Run the compiled march; returns raw arrays (forces (B,), and node fields when ``store``).
-    ``Vr`` (m/s): rolling speed, read by speed-dependent friction laws only."""
+    ``Vr`` (m/s): rolling speed, read by speed-dependent friction laws only. ``second_order``
+    (default) uses the second-order (BDF2) friction step where the sliding direction can rotate;
+    False the plain return mapping everywhere (first order with spin; for convergence studies)."""
     shape, (sx, sy, ph) = _as_batch(sigma_x, sigma_y, phi)
     nb = sx.size
     out = np.zeros((nb, 4))
     rows = np.zeros((nb, grid.n_eta))
     if store:
         fshape = (nb,) + grid.shape
-        ux, uy, vs, ex = (np.empty(fshape) for _ in range(4))
+        ux, uy, vs, ex, cx, cy = (np.empty(fshape) for _ in range(6))
     else:
-        ux = uy = vs = ex = np.empty((1, 1, 1))
+        ux = uy = vs = ex = cx = cy = np.empty((1, 1, 1))
     fkind, fp = friction_face(params, Vr)
     _march(
         sx, sy, ph, float(params.kx), float(params.ky), fkind, fp, adhesion_tolerance(params),
         np.ascontiguousarray(grid.xL), np.ascontiguousarray(grid.eta), np.ascontiguousarray(grid.h),
         np.ascontiguousarray(grid.width), np.ascontiguousarray(grid.qz_march), store,
-        ux, uy, vs, ex, out, rows,
+        ux, uy, vs, ex, cx, cy, out, rows, bool(second_order),
     )  # fmt: skip
     res = {
         "shape": np.array(shape, dtype=int),
@@ -252,7 +267,8 @@ def march(
     }
     if store:
         res.update(ux=ux.reshape(shape + grid.shape), uy=uy.reshape(shape + grid.shape),
-                   vs=vs.reshape(shape + grid.shape), excess=ex.reshape(shape + grid.shape))  # fmt: skip
+                   vs=vs.reshape(shape + grid.shape), excess=ex.reshape(shape + grid.shape),
+                   cx=cx.reshape(shape + grid.shape), cy=cy.reshape(shape + grid.shape))  # fmt: skip
     return res
 
 
@@ -272,8 +288,9 @@ def solve_numerical(
 
     Parameters are SI: slips dimensionless, ϕ in 1/m. ``fields`` (default: True for a single
     point) stores the node fields and edges. ``richardson`` combines the grid with one of half
-    the cells per row, F = 2F_h − F_2h, which removes the first-order error of the return mapping
-    when the sliding direction rotates (combined slip with spin); it affects forces only.
+    the cells per row, F = (4F_h − F_2h)/3 (the march is second order, docs/NUMERICS.md), which
+    removes most of the remaining error in ξ; it affects forces only (the fields are the fine
+    grid's), and costs about 1.5 marches.
     ``Vr`` (m/s) is the rolling speed (speed-dependent friction laws only).
     Returns a :class:`SteadyResult` with method "numerical".
     """
@@ -287,9 +304,9 @@ def solve_numerical(
     if richardson:
         coarse = make_grid(params, max(2, grid.n_xi // 2), grid.n_eta)
         rc = march(params, sigma_x, sigma_y, phi, coarse, store=False, Vr=Vr)
-        ratio = grid.n_xi / coarse.n_xi
+        r2 = (grid.n_xi / coarse.n_xi) ** 2
         Fx, Fy, Mz = (
-            (ratio * f - fc) / (ratio - 1.0) for f, fc in ((Fx, rc["Fx"]), (Fy, rc["Fy"]), (Mz, rc["Mz"]))
+            (r2 * f - fc) / (r2 - 1.0) for f, fc in ((Fx, rc["Fx"]), (Fy, rc["Fy"]), (Mz, rc["Mz"]))
         )
     row_area = float((grid.xiT * grid.width).sum())
     fld = None
