@@ -42,8 +42,9 @@ from typing import Any
 
 import numpy as np
 
+from . import exact_march
+from .exact_march import friction_step as _friction
 from .grid import PatchGrid, make_grid
-from .laws.friction.compiled import aniso_return_lambda, return_map_s, unpack
 from .laws.pressure.compiled import qz_at
 from .params import TyreParams
 from .result import (
@@ -413,31 +414,6 @@ def _advance(x, y, pg, h):  # pragma: no cover
     return c * x + s * y - h * f1, -s * x + c * y + h * f2
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _friction(fk, fw, tx, ty, q, kx, ky, h, tol, sl):  # pragma: no cover
-    """The friction law (fk, fw) at one step (2.2), (2.3): (ux, uy, excess, sliding), with the
-    excess |K u_t| − (limit of adhesion) (adhesion when <= tol) and the pressure q (Pa). The
-    Coulomb kind is written out (exact return mapping); the others call :func:`return_map`."""
-    if fk == 0:
-        mu = fw[0]
-        if mu == math.inf:  # vanishing sliding: always adhesion (and no inf·0 at the trailing edge)
-            return tx, ty, -1.0, False
-        lim = mu * q
-        e = math.sqrt((kx * tx) ** 2 + (ky * ty) ** 2) - lim
-        if lim <= 0.0:  # no pressure (the trailing edge): no stress, however small the trial
-            return 0.0, 0.0, e, e > tol
-        if e <= tol:
-            return tx, ty, e, False
-        if kx == ky:
-            r = lim / (e + lim)
-            return tx * r, ty * r, e, True
-        lam = aniso_return_lambda(tx, ty, kx, ky, lim)
-        return tx / (1.0 + lam * kx), ty / (1.0 + lam * ky), e, True
-    p0, p1, p2, p3, p4 = unpack(fw)
-    ux, uy, e, sl2, _, _, _, _ = return_map_s(fk, p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl, False)
-    return ux, uy, e + tol, sl2
-
-
 @njit(cache=True, nogil=True)
 def _integrate(
     zx, zy, X, Y, Sigma, n, sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, qlim_end
@@ -607,7 +583,7 @@ def grid_step(grid: PatchGrid) -> float:
     return float(np.mean(grid.h))
 
 
-def solve_exact_numerical(
+def solve_exact_traced(
     params: TyreParams,
     sigma_x: Any = 0.0,
     sigma_y: Any = 0.0,
@@ -620,7 +596,8 @@ def solve_exact_numerical(
     step: float | None = None,
     Vr: float | None = None,
 ) -> SteadyResult:
-    """Steady state of the exact theory by integration along the trajectories (numerical route).
+    """Steady state of the exact theory with every node retracing its own trajectory: the
+    reference route (O(n) steps per node) that :func:`solve_exact_numerical` is checked against.
 
     Scalars or broadcastable arrays of σx, σy (-), ϕγ, ϕψ (1/m). Fields live on the nodes of the
     (ξ, η) grid of :mod:`patchviz.core.grid`; ``step`` (m, default the mean cell length) is the
@@ -656,6 +633,125 @@ def solve_exact_numerical(
     )  # fmt: skip
     return _result(params, grid, shape, sx, sy, pg, pp, out, fields, ux, uy, vs, ex, sig, dom, "numerical",
                    "exact-trajectories", EQUATIONS)  # fmt: skip
+
+
+def march_spacing(grid: PatchGrid, step: float) -> float:
+    """Target spacing (m) of the circles of the march: three times the step along the arcs
+    (the interpolation across the circles is cubic, along them linear; measured in
+    ``docs/NUMERICS_EXACT.md``), so that the march is refined with the step (the grid's cell
+    length by default)."""
+    return 3.0 * float(step)
+
+
+def _node_geometry(params: TyreParams, grid: PatchGrid, pg: float, h: float):
+    """The circle family of ϕγ = ``pg`` and its interpolation to the grid nodes, with the
+    travelled distance and domain of every node; cached per (patch, grid, ϕγ, step)."""
+    key = (params.shape, float(params.a), float(params.b), grid.n_xi, grid.n_eta, float(pg), h)
+    hit = _NODE_CACHE.get(key)
+    if hit is not None:
+        return hit
+    pge = 0.0 if abs(pg) < PHI_GAMMA_ZERO else float(pg)
+    fam = exact_march.circle_family(params.shape, float(params.a), float(params.b), pge, h,
+                                    march_spacing(grid, h))  # fmt: skip
+    px, py = grid.x.reshape(-1), grid.y.reshape(-1)
+    if params.shape == "rectangular" or ellipse_condition(params, pge):
+        # exact Σ and domains (5.30)-(5.33), (5.43); the distance to the exit is the Σ of the
+        # mirror image (−x, y): the circles about Cγ and the patch are symmetric in x
+        ent = entry_points(params, pge, px, py)
+        rem = entry_points(params, pge, -px, py).Sigma
+        nm = exact_march.node_map(fam, px, py, travel=ent.Sigma, remaining=rem)
+        dom = ent.domain
+    else:  # several leading edges: Σ and the entry from the interpolated arcs
+        nm = exact_march.node_map(fam, px, py)
+        dom = domain_codes(params, pge, nm.x0, nm.y0)
+    hit = (fam, nm, np.ascontiguousarray(dom, dtype=np.int8))
+    if len(_NODE_CACHE) >= 32:
+        _NODE_CACHE.pop(next(iter(_NODE_CACHE)))
+    _NODE_CACHE[key] = hit
+    return hit
+
+
+_NODE_CACHE: dict[tuple, tuple] = {}
+
+
+def domain_codes(params: TyreParams, phi_gamma: float, x0: Any, y0: Any) -> np.ndarray:
+    """Domain (1, 2, 3: P1, P2, P3 of (5.31)) of the bristles that entered at (x0, y0), m:
+    P1 through the front edge x = a, P2 through the side nearer to Cγ, P3 through the far side;
+    1 on the ellipse and for ϕγ = 0."""
+    x0 = np.asarray(x0, dtype=float)
+    y0 = np.asarray(y0, dtype=float)
+    if params.shape != "rectangular" or phi_gamma == 0.0:
+        return np.ones(x0.shape, dtype=np.int8)
+    front = np.abs(x0) / params.a >= np.abs(y0) / params.b
+    return np.where(front, 1, np.where(y0 * phi_gamma > 0.0, 2, 3)).astype(np.int8)
+
+
+def solve_exact_numerical(
+    params: TyreParams,
+    sigma_x: Any = 0.0,
+    sigma_y: Any = 0.0,
+    phi_gamma: Any = 0.0,
+    phi_psi: Any = 0.0,
+    grid: PatchGrid | None = None,
+    n_xi: int = 100,
+    n_eta: int = 40,
+    fields: bool | None = None,
+    step: float | None = None,
+    Vr: float | None = None,
+) -> SteadyResult:
+    """Steady state of the exact theory by the march along the circles about Cγ (numerical
+    route, :mod:`patchviz.core.exact_march`): each circle is marched once and interpolated to
+    the nodes, O(1) work per node.
+
+    Scalars or broadcastable arrays of σx, σy (-), ϕγ, ϕψ (1/m). Fields live on the nodes of the
+    (ξ, η) grid of :mod:`patchviz.core.grid`; ``step`` (m, default the mean cell length) is the
+    step along the circles. Forces by the trapezoid rule in ξ and the midpoint rule in η
+    ((2.24a), (2.24b)); limited friction by the return mapping (Sect. 5.2).
+    """
+    check_admissible(params, phi_gamma)
+    if grid is None:
+        grid = make_grid(params, n_xi, n_eta)
+    shape, (sx, sy, pg, pp) = _batch(sigma_x, sigma_y, phi_gamma, phi_psi)
+    if fields is None:
+        fields = shape == ()
+    h = float(step) if step is not None else grid_step(grid)
+    if not (h > 0.0 and math.isfinite(h)):
+        raise ValueError(f"step = {step!r} is not valid; valid range: a finite length > 0, m")
+    nb = sx.size
+    nn = grid.x.size
+    px = np.ascontiguousarray(grid.x.reshape(-1))
+    py = np.ascontiguousarray(grid.y.reshape(-1))
+    qlim = np.ascontiguousarray(grid.qz_march.reshape(-1))
+    w = np.ascontiguousarray(grid.trapezoid_weights().reshape(-1))
+    out = np.zeros((nb, 4))
+    if fields:
+        ux, uy, vs, ex, sig = (np.empty((nb, nn)) for _ in range(5))
+        dom = np.empty((nb, nn), dtype=np.int8)
+    else:
+        ux = uy = vs = ex = np.empty((1, nn))
+        sig = np.empty((1, 1))
+        dom = np.empty((1, 1), dtype=np.int8)
+    fk, fw = friction_face(params, Vr)
+    tol = adhesion_tolerance(params)
+    mu_s = float(params.friction.mu_static)
+    mu_inf = fk == 0 and math.isinf(float(fw[0]))
+    pk, pw = pressure_face(params)
+    rect = params.shape == "rectangular"
+    a, b = float(params.a), float(params.b)
+    for g in np.unique(pg):
+        sel = np.ascontiguousarray(np.nonzero(pg == g)[0])
+        fam, nm, dcode = _node_geometry(params, grid, float(g), h)
+        q = exact_march.sample_pressure(fam, pk, pw, a, b, rect)
+        exact_march.steady_batch(
+            sel, sx, sy, pg, pp, fam.smp_first, fam.s_in, fam.s_out, fam.arc_h, fam.px, fam.py, q,
+            float(params.kx), float(params.ky), fk, fw, tol, mu_inf, mu_s, nm.idx, nm.wt, qlim, w, px, py,
+            bool(fields), ux, uy, vs, ex, out,
+        )  # fmt: skip
+        if fields:
+            sig[sel] = nm.travel
+            dom[sel] = dcode
+    return _result(params, grid, shape, sx, sy, pg, pp, out, fields, ux, uy, vs, ex, sig, dom, "numerical",
+                   "exact-march", EQUATIONS)  # fmt: skip
 
 
 def _result(params, grid, shape, sx, sy, pg, pp, out, fields, ux, uy, vs, ex, sig, dom, method, model, eqs):

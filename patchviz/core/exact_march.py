@@ -1,0 +1,611 @@
+"""The exact theory's march on its own curvilinear grid: every circle about the cambering centre
+once (book Ch. 5; the method and its measured accuracy: ``docs/NUMERICS_EXACT.md``).
+
+With a constant camber spin ϕγ the bristle roots travel on circles about Cγ = (0, 1/ϕγ) (5.10),
+(5.15a), and every bristle on one circle follows the same path: in the steady state the
+deflection is a function of the circle and of the distance Σ travelled since the entry (5.17a)
+only. So instead of retracing each node's circle (O(n) work per node), the route
+
+1. labels each circle by the ordinate y* where it crosses x = 0 (y* = y for ϕγ = 0: the rows of
+   the classic theory) and cuts the label range at the labels of the corners of the patch and of
+   the points where a circle touches its boundary (the edges C1...C4 of (5.31)-(5.33) on the
+   rectangle); within each band the circles cross the patch in the same number of arcs and
+   their entries and exits move smoothly;
+2. places circles at the cell centres of a coordinate τ in each band whose map to y* is
+   quadratic at both ends (y* − y*edge ∝ τ², which makes the square-root behaviour of the arc
+   ends at a tangency smooth in τ), and samples every arc from its entry at equal steps H of
+   the travelled distance;
+3. marches (5.4c) along every arc once, with the exponential trapezoid rule and the friction
+   law's return mapping at every step (as :mod:`patchviz.core.exact` did per node);
+4. interpolates to the nodes of the (ξ, η) grid: linear in τ between the two nearest circles of
+   the node's band (never across a band edge, so the jump on C3 stays sharp) and linear along
+   each arc at the node's fraction Σ/L of its arc length; a sliding node is put back on its own
+   friction limit (the limit ratio |K u|/qz interpolated from the sliding samples).
+
+The cost is one march step per sample (about as many samples as nodes) and four samples per
+node, and the geometry (circles, arcs, interpolation weights) depends on ϕγ and the grid only,
+so a Gough curve builds it once. For a transient with a constant ϕγ the same circles are the
+characteristics (5.22), (5.23): the bristles on an arc shift by one sample per step H, so
+the state is carried from sample to sample (O(1) per sample and step). Units: SI (m, Pa, 1/m).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .laws.friction.compiled import aniso_return_lambda, return_map_s, unpack
+from .laws.pressure.compiled import qz_at
+
+MIN_CIRCLES = 4  # circles per band beyond those of the spacing, at least
+MIN_STEPS = 4  # steps per arc at least
+_BISECT = 56  # bisection steps for an intersection of a circle with the boundary (to round-off)
+
+
+# ---------------------------------------------------------------------------------------------
+# labels and positions on the circles (numpy)
+def label(x: np.ndarray, y: np.ndarray, pg: float) -> np.ndarray:
+    """y* of the circle about Cγ through (x, y): where it crosses x = 0 on the patch side, m.
+
+    y* = 1/ϕγ − sgn(ϕγ)|x − xCγ| in the form y − ϕγx²/(|1 − ϕγy| + √((ϕγx)² + (1 − ϕγy)²)),
+    free of cancellation and equal to y for ϕγ = 0 (straight trajectories)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    d = 1.0 - pg * y
+    return y - pg * x * x / (np.abs(d) + np.sqrt((pg * x) ** 2 + d * d))
+
+
+def position(x: np.ndarray, y: np.ndarray, ystar: np.ndarray, pg: float) -> np.ndarray:
+    """Signed distance s (m) travelled along the circle from its crossing (0, y*) to (x, y)
+    (s < 0 before it): the rotation angle over ϕγ, as in (5.15b); −x for ϕγ = 0."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if pg == 0.0:
+        return -x
+    d = 1.0 - pg * y
+    d0 = 1.0 - pg * np.asarray(ystar, dtype=float)
+    # angle between (x0 − xCγ) and (x − xCγ), x0 = (0, y*), scaled by ϕγ² (signs as in (5.15b))
+    return np.arctan2(-x * d0 * pg, d * d0) / pg
+
+
+def _advance(x: np.ndarray, y: np.ndarray, pg: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(5.8b), (5.9a): the position after travelling s (m) along the circle about Cγ."""
+    th = pg * s
+    c, sn = np.cos(th), np.sin(th)
+    small = np.abs(th) < 1e-4
+    ts = np.where(small, 1.0, th)
+    f1 = np.where(small, 1.0 - th * th / 6.0, np.sin(ts) / ts)
+    f2 = np.where(small, th / 2.0 - th**3 / 24.0, (1.0 - np.cos(ts)) / ts)
+    return c * x + sn * y - s * f1, -sn * x + c * y + s * f2
+
+
+# ---------------------------------------------------------------------------------------------
+# boundary pieces along which the label is monotone
+def _pieces(shape: str, a: float, b: float, pg: float) -> list[tuple[str, float, float]]:
+    """The patch boundary cut where the label has an extremum (tangency) or a corner: pieces
+    ("x", y, ...) along a side y = const, ("y", x, ...) along x = const, ("t", θ0, θ1) of the
+    ellipse (a cos θ, b sin θ). Each carries its parameter interval."""
+    if shape == "rectangular":
+        out: list[tuple] = []
+        for yb in (b, -b):  # sides y = ±b: |x| from 0 to a (the label is even in x)
+            out += [("x", yb, 0.0, a), ("x", yb, -a, 0.0)]
+        out += [("y", a, -b, b), ("y", -a, -b, b)]
+        return out
+    th = np.linspace(-np.pi, np.pi, 4097)
+    lab = label(a * np.cos(th), b * np.sin(th), pg)
+    d = np.diff(lab)
+    ext = [i for i in range(1, d.size) if d[i - 1] * d[i] < 0.0 or d[i] == 0.0 and d[i - 1] != 0.0]
+    cuts = []
+    for i in ext:  # golden-section refinement of the extremum between th[i-1] and th[i+1]
+        lo, hi = th[i - 1], th[i + 1]
+        sgn = 1.0 if d[i - 1] > 0 else -1.0  # maximum (+) or minimum (−)
+        for _ in range(80):
+            m1 = lo + (hi - lo) * 0.381966
+            m2 = hi - (hi - lo) * 0.381966
+            f1 = sgn * label(a * np.cos(m1), b * np.sin(m1), pg)
+            f2 = sgn * label(a * np.cos(m2), b * np.sin(m2), pg)
+            if f1 > f2:
+                hi = m2
+            else:
+                lo = m1
+        cuts.append(0.5 * (lo + hi))
+    cuts = sorted(cuts)
+    if len(cuts) < 2:  # cannot happen for a closed curve; a guard only
+        cuts = [-np.pi / 2, np.pi / 2]
+    return [("t", cuts[k], cuts[(k + 1) % len(cuts)] + (2 * np.pi if k == len(cuts) - 1 else 0.0))
+            for k in range(len(cuts))]  # fmt: skip
+
+
+def _piece_point(piece: tuple, t: np.ndarray, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
+    kind, c, *_ = piece
+    if kind == "x":
+        return t, np.full_like(t, c)
+    if kind == "y":
+        return np.full_like(t, c), t
+    return a * np.cos(t), b * np.sin(t)
+
+
+def _piece_range(piece: tuple) -> tuple[float, float]:
+    return (piece[2], piece[3]) if piece[0] in "xy" else (piece[1], piece[2])
+
+
+# ---------------------------------------------------------------------------------------------
+# the band map τ -> y*
+def ramp(tau: np.ndarray) -> np.ndarray:
+    """g(τ) = 3τ² − 2τ³ on [0, 1]: quadratic at both ends (g′(0) = g′(1) = 0), smooth."""
+    t = np.asarray(tau, dtype=float)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def ramp_inverse(u: np.ndarray) -> np.ndarray:
+    """τ with g(τ) = u, u in [0, 1] (the root of the cubic in [0, 1])."""
+    u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    return 0.5 - np.sin(np.arcsin(1.0 - 2.0 * u) / 3.0)
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class CircleFamily:
+    """The curvilinear grid of one ϕγ (1/m): bands of circles about Cγ, their arcs through the
+    patch and the samples at equal steps H (m) along each arc.
+
+    edges (nb + 1,): band edges in y* (m); band_first, band_n, band_arcs (nb,): first circle,
+    number of circles and arcs per circle of each band; ystar (M,): circle labels; arc_first
+    (M,): first arc of each circle; s_in, s_out (n_arcs,): the arc's entry and exit positions s
+    (m, :func:`position`); smp_first (n_arcs + 1,): first sample of each arc (the last sample of
+    an arc is its exit); arc_h (n_arcs,): the step along each arc (m; the last step is what is
+    left to the exit); px, py (n_samples,): sample positions, m.
+    """
+
+    pg: float
+    H: float
+    edges: np.ndarray
+    band_first: np.ndarray
+    band_n: np.ndarray
+    band_arcs: np.ndarray
+    ystar: np.ndarray
+    arc_first: np.ndarray
+    s_in: np.ndarray
+    s_out: np.ndarray
+    smp_first: np.ndarray
+    arc_h: np.ndarray
+    px: np.ndarray
+    py: np.ndarray
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.px.size)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _label1(x, y, pg):  # pragma: no cover
+    d = 1.0 - pg * y
+    return y - pg * x * x / (abs(d) + math.sqrt((pg * x) ** 2 + d * d))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _piece_xy(kind, c, t, a, b):  # pragma: no cover
+    if kind == 0:
+        return t, c
+    if kind == 1:
+        return c, t
+    return a * math.cos(t), b * math.sin(t)
+
+
+@njit(cache=True, nogil=True)
+def _crossings(ys, kinds, cst, t0, t1, a, b, pg, out, count):  # pragma: no cover
+    """Positions s (m) where the circles of labels ``ys`` cross the boundary pieces (label
+    monotone along each): bisection on the piece parameter, to round-off."""
+    for i in range(ys.shape[0]):
+        target = ys[i]
+        count[i] = 0
+        for k in range(kinds.shape[0]):
+            x0, y0 = _piece_xy(kinds[k], cst[k], t0[k], a, b)
+            x1, y1 = _piece_xy(kinds[k], cst[k], t1[k], a, b)
+            l0 = _label1(x0, y0, pg)
+            l1 = _label1(x1, y1, pg)
+            if not (min(l0, l1) < target < max(l0, l1)):
+                continue
+            lo, hi = t0[k], t1[k]
+            up = l1 > l0
+            for _ in range(_BISECT):
+                mid = 0.5 * (lo + hi)
+                xm, ym = _piece_xy(kinds[k], cst[k], mid, a, b)
+                if (_label1(xm, ym, pg) < target) == up:
+                    lo = mid
+                else:
+                    hi = mid
+            xm, ym = _piece_xy(kinds[k], cst[k], 0.5 * (lo + hi), a, b)
+            if pg == 0.0:
+                sp = -xm
+            else:
+                d = 1.0 - pg * ym
+                d0 = 1.0 - pg * target
+                sp = math.atan2(-xm * d0 * pg, d * d0) / pg
+            if count[i] < out.shape[1]:
+                out[i, count[i]] = sp
+            count[i] += 1
+        out[i, : min(count[i], out.shape[1])].sort()
+
+
+def _circle_arcs(shape, a, b, pg, ys: np.ndarray, pieces) -> list[np.ndarray]:
+    """For each label in ``ys``, the sorted positions s of its crossings of the boundary."""
+    code = {"x": 0, "y": 1, "t": 2}
+    kinds = np.array([code[pc[0]] for pc in pieces], dtype=np.int64)
+    cst = np.array([pc[1] if pc[0] in "xy" else 0.0 for pc in pieces])
+    rng = np.array([_piece_range(pc) for pc in pieces])
+    out = np.empty((ys.size, 2 * len(pieces)))
+    count = np.zeros(ys.size, dtype=np.int64)
+    _crossings(np.ascontiguousarray(ys, dtype=float), kinds, cst, np.ascontiguousarray(rng[:, 0]),
+               np.ascontiguousarray(rng[:, 1]), a, b, pg, out, count)  # fmt: skip
+    return [out[i, : count[i]].copy() for i in range(ys.size)]
+
+
+@functools.lru_cache(maxsize=32)
+def circle_family(
+    shape: str, a: float, b: float, pg: float, H: float, dc: float, uniform: bool = False
+) -> CircleFamily:
+    """Build (and cache) the circles of camber spin ``pg`` (1/m) for the patch (``shape``, a, b
+    in m) with circles about ``dc`` (m) apart and samples along the arcs at equal steps of at
+    most ``H`` (m) per arc, or, with ``uniform``, at steps of exactly H from the entry (the last
+    one to the exit shorter)."""
+    pieces = _pieces(shape, a, b, pg)
+    ends = []
+    for pc in pieces:
+        t0, t1 = _piece_range(pc)
+        xs, ys = _piece_point(pc, np.array([t0, t1]), a, b)
+        ends += list(label(xs, ys, pg))
+    ends = np.sort(np.array(ends))
+    span = ends[-1] - ends[0]
+    edges = [ends[0]]
+    for e in ends[1:]:
+        if e - edges[-1] > 1e-9 * span:
+            edges.append(e)
+    edges = np.array(edges)
+    G = 1.5  # the largest slope of the band map
+    # circles in a band at least: a narrow band (P2, P3 near a corner) still gets its error
+    # (∝ n⁻⁴ of the cubic interpolation) down as h² when H is refined
+    extra = int(math.ceil(math.sqrt(2.0 * a / H))) + MIN_CIRCLES
+    band_first, band_n, band_arcs, ystar_all, arcs_all = [], [], [], [], []
+    for k in range(edges.size - 1):
+        w = edges[k + 1] - edges[k]
+        n = max(extra, MIN_CIRCLES + int(math.ceil(G * w / dc)))
+        ys = edges[k] + w * ramp((np.arange(n) + 0.5) / n)
+        hits = _circle_arcs(shape, a, b, pg, ys, pieces)
+        counts = {h.size for h in hits}
+        if len(counts) != 1 or next(iter(counts)) % 2 or next(iter(counts)) == 0:
+            raise RuntimeError(f"inconsistent arcs in a band of the exact march (counts {sorted(counts)})")
+        band_first.append(len(ystar_all))
+        band_n.append(n)
+        band_arcs.append(next(iter(counts)) // 2)
+        ystar_all += list(ys)
+        arcs_all += hits
+    arc_first, s_in, s_out, arc_label = [], [], [], []
+    for ys, h in zip(ystar_all, arcs_all):
+        arc_first.append(len(s_in))
+        s_in += list(h[0::2])
+        s_out += list(h[1::2])
+        arc_label += [ys] * (h.size // 2)
+    s_in_a, s_out_a, lab_a = np.array(s_in), np.array(s_out), np.array(arc_label)
+    L = s_out_a - s_in_a
+    if uniform:  # steps of H, the last one shorter (a transient shifts the bristles by H per step)
+        nstep = np.maximum(1, np.ceil(L / H - 1e-9).astype(np.int64))
+        arc_h = np.full(L.size, H)
+    else:  # equal steps of at most H per arc, MIN_STEPS at least (short arcs near a tangency)
+        nstep = np.maximum(MIN_STEPS, np.ceil(L / H - 1e-9).astype(np.int64))
+        arc_h = L / nstep
+    smp_first = np.concatenate([[0], np.cumsum(nstep + 1)])
+    arc_of = np.repeat(np.arange(L.size), nstep + 1)
+    k = np.arange(smp_first[-1]) - smp_first[arc_of]
+    sig = np.where(k == nstep[arc_of], L[arc_of], k * arc_h[arc_of])
+    xe, ye = _advance(np.zeros(L.size), lab_a, pg, s_in_a)
+    pxs, pys = _advance(xe[arc_of], ye[arc_of], pg, sig)
+    arr = [np.asarray(v, dtype=float) for v in (edges,)]
+    fam = CircleFamily(
+        pg=pg, H=H, edges=arr[0], band_first=np.array(band_first, dtype=np.int64),
+        band_n=np.array(band_n, dtype=np.int64), band_arcs=np.array(band_arcs, dtype=np.int64),
+        ystar=np.array(ystar_all), arc_first=np.array(arc_first, dtype=np.int64), s_in=s_in_a,
+        s_out=s_out_a, smp_first=smp_first.astype(np.int64), arc_h=arc_h, px=pxs, py=pys,
+    )  # fmt: skip
+    for v in fam.__dict__.values():
+        if isinstance(v, np.ndarray):
+            v.setflags(write=False)
+    return fam
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class NodeMap:
+    """Interpolation of the samples of a :class:`CircleFamily` to points (the grid nodes): eight
+    samples ``idx`` (n, 8) with weights ``wt`` (n, 8) per point, the distance travelled since
+    the entry ``travel`` (m, (5.17a)) and, when the travel was not given, the entry point
+    (x0, y0) (m)."""
+
+    idx: np.ndarray
+    wt: np.ndarray
+    travel: np.ndarray
+    x0: np.ndarray
+    y0: np.ndarray
+
+
+def node_map(
+    fam: CircleFamily,
+    x: np.ndarray,
+    y: np.ndarray,
+    travel: np.ndarray | None = None,
+    remaining: np.ndarray | None = None,
+) -> NodeMap:
+    """Weights that interpolate the family's samples to the points (x, y) (m, inside the patch):
+    in the coordinates (τ, Σ/L) of the circle map: cubic in τ over the four circles of the
+    point's band nearest to it (extrapolated beyond the first and the last circle) and linear
+    along each at the point's fraction Σ/L of its own arc. ``travel`` and ``remaining``:
+    the exact distances (m) from the entry to the point and from the point to the exit where a
+    closed form gives them (else both from the interpolated arcs of the neighbours)."""
+    x = np.asarray(x, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    pg = fam.pg
+    lab = label(x, y, pg)
+    s = position(x, y, lab, pg)
+    nb = fam.band_n.size
+    band = np.clip(np.searchsorted(fam.edges, lab, side="right") - 1, 0, nb - 1)
+    e0, e1 = fam.edges[band], fam.edges[band + 1]
+    tau = ramp_inverse((lab - e0) / (e1 - e0))
+    n = fam.band_n[band]
+    kf = tau * n - 0.5
+    j0 = np.clip(np.floor(kf).astype(np.int64), 0, n - 2)
+    wtau = kf - j0
+    c0 = fam.band_first[band] + j0
+    c1 = c0 + 1
+    narcs = fam.band_arcs[band]
+    # the arc of the node: the one whose interpolated [s_in, s_out] holds s (else the nearest)
+    best = np.zeros(x.size, dtype=np.int64)
+    bestd = np.full(x.size, np.inf)
+    for k in range(int(narcs.max())):
+        ok = k < narcs
+        kk = np.where(ok, k, 0)
+        a0 = fam.arc_first[c0] + kk
+        a1 = fam.arc_first[c1] + kk
+        si = (1 - wtau) * fam.s_in[a0] + wtau * fam.s_in[a1]
+        so = (1 - wtau) * fam.s_out[a0] + wtau * fam.s_out[a1]
+        dist = np.maximum(np.maximum(si - s, s - so), 0.0)
+        dist = np.where(ok, dist, np.inf)
+        better = dist < bestd
+        best = np.where(better, k, best)
+        bestd = np.where(better, dist, bestd)
+    a0 = fam.arc_first[c0] + best
+    a1 = fam.arc_first[c1] + best
+    si = (1 - wtau) * fam.s_in[a0] + wtau * fam.s_in[a1]
+    so = (1 - wtau) * fam.s_out[a0] + wtau * fam.s_out[a1]
+    if travel is None or remaining is None:  # the node's arc from those of its neighbours
+        sig = np.clip(s - si, 0.0, None)
+        Ln = so - si
+    else:  # its own arc, exactly
+        sig = np.asarray(travel, dtype=float).ravel()
+        Ln = sig + np.asarray(remaining, dtype=float).ravel()
+    frac = np.clip(sig / np.maximum(Ln, 1e-300), 0.0, 1.0)
+    # cubic in τ over the four circles nearest to the node (Lagrange weights at −1, 0, 1, 2)
+    j0 = np.clip(np.floor(kf).astype(np.int64), 1, n - 3)
+    z = kf - j0
+    cm = fam.band_first[band] + j0
+    stencil = (
+        (cm - 1, -z * (z - 1.0) * (z - 2.0) / 6.0),
+        (cm, (z + 1.0) * (z - 1.0) * (z - 2.0) / 2.0),
+        (cm + 1, -(z + 1.0) * z * (z - 2.0) / 2.0),
+        (cm + 2, (z + 1.0) * z * (z - 1.0) / 6.0),
+    )
+    idx = np.empty((x.size, 2 * len(stencil)), dtype=np.int64)
+    wt = np.empty((x.size, 2 * len(stencil)))
+    for col, (circ, wc) in enumerate(stencil):
+        arc = fam.arc_first[circ] + best
+        L = fam.s_out[arc] - fam.s_in[arc]
+        first = fam.smp_first[arc]
+        nstep = fam.smp_first[arc + 1] - first - 1
+        pos = frac * L
+        h = fam.arc_h[arc]
+        m = np.clip(np.floor(pos / h).astype(np.int64), 0, nstep - 1)
+        hm = np.where(m == nstep - 1, L - m * h, h)
+        f = np.clip((pos - m * h) / np.maximum(hm, 1e-300), 0.0, 1.0)
+        idx[:, 2 * col] = first + m
+        idx[:, 2 * col + 1] = first + m + 1
+        wt[:, 2 * col] = wc * (1.0 - f)
+        wt[:, 2 * col + 1] = wc * f
+    if travel is None:  # the entry points (for the domains) from the interpolated arcs
+        x0, y0 = _advance(np.zeros(x.size), lab, pg, si)
+    else:  # known to the caller
+        x0 = y0 = np.empty(0)
+    return NodeMap(idx, wt, sig, x0, y0)
+
+
+def sample_pressure(fam: CircleFamily, pk: int, pw: np.ndarray, a: float, b: float, rect: bool) -> np.ndarray:
+    """The pressure law (kind, p) at the samples of ``fam``, Pa."""
+    return _sample_pressure(fam.px, fam.py, pk, pw, a, b, rect)
+
+
+@njit(cache=True, nogil=True)
+def _sample_pressure(px, py, pk, pw, a, b, rect):  # pragma: no cover
+    q = np.empty(px.shape[0])
+    for i in range(px.shape[0]):
+        q[i] = qz_at(pk, pw, px[i], py[i], a, b, rect)
+    return q
+
+
+# ---------------------------------------------------------------------------------------------
+# the compiled march
+@njit(cache=True, nogil=True, inline="always")
+def friction_step(fk, fw, tx, ty, q, kx, ky, h, tol, sl):  # pragma: no cover
+    """The friction law (fk, fw) at one step (2.2), (2.3): (ux, uy, excess, sliding), with the
+    excess |K u_t| − (limit of adhesion) (adhesion when <= tol) and the pressure q (Pa). The
+    Coulomb kind is written out (exact return mapping); the others call :func:`return_map`."""
+    if fk == 0:
+        mu = fw[0]
+        if mu == math.inf:  # vanishing sliding: always adhesion (and no inf·0 at the trailing edge)
+            return tx, ty, -1.0, False
+        lim = mu * q
+        e = math.sqrt((kx * tx) ** 2 + (ky * ty) ** 2) - lim
+        if lim <= 0.0:  # no pressure (the trailing edge): no stress, however small the trial
+            return 0.0, 0.0, e, e > tol
+        if e <= tol:
+            return tx, ty, e, False
+        if kx == ky:
+            r = lim / (e + lim)
+            return tx * r, ty * r, e, True
+        lam = aniso_return_lambda(tx, ty, kx, ky, lim)
+        return tx / (1.0 + lam * kx), ty / (1.0 + lam * ky), e, True
+    p0, p1, p2, p3, p4 = unpack(fw)
+    ux, uy, e, sl2, _, _, _, _ = return_map_s(fk, p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl, False)
+    return ux, uy, e + tol, sl2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _trapezoid_step(zx, zy, X0, Y0, X1, Y1, sx0, sy0, sx1, sy1, ph, c, s, hs):  # pragma: no cover
+    """(5.4c) over one step hs by the exponential trapezoid rule ζ+ = Rϕψ(hs)(ζ + hs f/2) +
+    hs f+/2, f = σ + Aϕ x (f at the start (X0, Y0) with σ0, f+ at the end with σ1)."""
+    tx = zx + 0.5 * hs * (sx0 - ph * Y0)
+    ty = zy + 0.5 * hs * (sy0 + ph * X0)
+    return c * tx - s * ty + 0.5 * hs * (sx1 - ph * Y1), s * tx + c * ty + 0.5 * hs * (sy1 + ph * X1)
+
+
+NS = 5  # per sample: ux, uy (m), excess (Pa), limit ratio |K u|/q if sliding (else 0), 1 if sliding
+
+
+@njit(cache=True, nogil=True)
+def march_arcs(
+    smp_first, s_in, s_out, arc_h, px, py, q, sx, sy, pg, pp, kx, ky, fk, fw, tol, S, vs, store_vs
+):  # pragma: no cover
+    """Steady state along every arc of a family: ζ = 0 at the entry sample (BC (5.2)), then one
+    step of (5.4c) and the friction law per sample. Writes S[i] = (ux, uy (m), excess (Pa),
+    |K u|/q and 1 where sliding, else 0 and 0) and, with ``store_vs``, |v̄s| to ``vs``. At an
+    exit without pressure (the parabola's trailing edge) the sample keeps the trial deflection
+    and the state of the step before: the limit from inside, which the nodes interpolate (a node
+    on the edge itself gets u = 0 from its own zero pressure)."""
+    ph = pg + pp
+    for k in range(smp_first.shape[0] - 1):
+        i0 = smp_first[k]
+        i1 = smp_first[k + 1]
+        zx = 0.0
+        zy = 0.0
+        sl = False
+        S[i0, 0] = 0.0
+        S[i0, 1] = 0.0
+        S[i0, 2] = -1.0
+        S[i0, 3] = 0.0
+        S[i0, 4] = 0.0
+        if store_vs:
+            vs[i0] = 0.0
+        hs = arc_h[k]
+        c = math.cos(pp * hs)
+        s = math.sin(pp * hs)
+        for i in range(i0 + 1, i1):
+            if i == i1 - 1:  # the last step to the exit
+                hs = (s_out[k] - s_in[k]) - (i1 - i0 - 2) * arc_h[k]
+                c = math.cos(pp * hs)
+                s = math.sin(pp * hs)
+            rx, ry = _trapezoid_step(zx, zy, px[i - 1], py[i - 1], px[i], py[i], sx, sy, sx, sy, ph, c, s, hs)
+            if i == i1 - 1 and q[i] <= 0.0:
+                S[i, 0] = rx
+                S[i, 1] = ry
+                for j in range(2, NS):
+                    S[i, j] = S[i - 1, j]
+                if store_vs:
+                    vs[i] = vs[i - 1]
+                continue
+            zx, zy, e, sl = friction_step(fk, fw, rx, ry, q[i], kx, ky, hs, tol, sl)
+            S[i, 0] = zx
+            S[i, 1] = zy
+            S[i, 2] = e
+            if e > tol and q[i] > 0.0:
+                S[i, 3] = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2) / q[i]
+                S[i, 4] = 1.0
+            else:
+                S[i, 3] = 0.0
+                S[i, 4] = 0.0
+            if store_vs:
+                vs[i] = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs
+
+
+@njit(cache=True, nogil=True)
+def to_nodes(
+    idx, wt, S, vs_s, qlim, w, px, py, kx, ky, tol, mu_inf, mu_s, store, ux, uy, ex, vs
+):  # pragma: no cover
+    """Interpolate the samples to the nodes, put the sliding nodes on their own friction limit
+    (the interpolated limit ratio of the sliding samples times the node's pressure), and sum
+    the forces (2.24a), (2.24b) with the node weights ``w``. Returns (Fx, Fy, Mz, adhesion
+    area)."""
+    fx = 0.0
+    fy = 0.0
+    mz = 0.0
+    ad = 0.0
+    ns = idx.shape[1]
+    for i in range(idx.shape[0]):
+        zx = 0.0
+        zy = 0.0
+        e = 0.0
+        rs = 0.0
+        rw = 0.0
+        for k in range(ns):
+            j = idx[i, k]
+            c = wt[i, k]
+            zx += c * S[j, 0]
+            zy += c * S[j, 1]
+            e += c * S[j, 2]
+            rs += abs(c) * S[j, 3]  # |weights|: a mean of the sliding samples' ratios
+            rw += abs(c) * S[j, 4]
+        if mu_inf:
+            e = -1.0
+        else:
+            q = qlim[i]
+            n = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2)
+            if e > tol:  # sliding: on the node's own limit
+                lim = (rs / rw if rw > 1e-12 else mu_s) * q
+                if lim <= 0.0 or n == 0.0:
+                    zx = 0.0
+                    zy = 0.0
+                else:
+                    zx *= lim / n
+                    zy *= lim / n
+            elif n > mu_s * q:  # adhesion never beyond the limit of adhesion
+                f = mu_s * q / n if q > 0.0 else 0.0
+                zx *= f
+                zy *= f
+        qx = kx * zx
+        qy = ky * zy
+        fx += w[i] * qx
+        fy += w[i] * qy
+        mz += w[i] * (px[i] * qy - py[i] * qx)
+        if e <= tol:
+            ad += w[i]
+        if store:
+            v = 0.0
+            for k in range(ns):
+                v += wt[i, k] * vs_s[idx[i, k]]
+            ux[i] = zx
+            uy[i] = zy
+            ex[i] = e
+            vs[i] = v if v > 0.0 else 0.0
+    return fx, fy, mz, ad
+
+
+@njit(cache=True, nogil=True)
+def steady_batch(sel, sx, sy, pg, pp, smp_first, s_in, s_out, arc_h, spx, spy, q, kx, ky, fk, fw, tol,
+                 mu_inf, mu_s, idx, wt, qlim, w, px, py, store, ux_o, uy_o, vs_o, ex_o,
+                 out):  # fmt: skip  # pragma: no cover
+    """The steady state of the batch points ``sel`` (all of one ϕγ): the march along the arcs,
+    then the nodes. ``out[ib]`` = (Fx, Fy, Mz, adhesion area); node fields with ``store``."""
+    ns = spx.shape[0]
+    S = np.empty((ns, NS))
+    vs_s = np.empty(ns if store else 1)
+    for t in range(sel.shape[0]):
+        ib = sel[t]
+        march_arcs(smp_first, s_in, s_out, arc_h, spx, spy, q, sx[ib], sy[ib], pg[ib], pp[ib], kx, ky, fk, fw,
+                   tol, S, vs_s, store)  # fmt: skip
+        r = ib if store else 0
+        fx, fy, mz, ad = to_nodes(idx, wt, S, vs_s, qlim, w, px, py, kx, ky, tol, mu_inf, mu_s, store,
+                                  ux_o[r], uy_o[r], ex_o[r], vs_o[r])  # fmt: skip
+        out[ib, 0] = fx
+        out[ib, 1] = fy
+        out[ib, 2] = mz
+        out[ib, 3] = ad
