@@ -439,6 +439,13 @@ def _two_regime_slip(choice: str, params: Any, phi: np.ndarray) -> str:
     return "inverse"
 
 
+def carries_time(scn: Scenario) -> bool:
+    """True when a transient of ``scn`` carries the time t = s/Vr (s): the scenario gives the
+    rolling speed ``slip.Vr`` or an input program in time (``[transient.input] t = [...]``)."""
+    tr = scn.transient
+    return scn.slip.Vr is not None or (tr is not None and tr.input is not None and "t" in tr.input)
+
+
 def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> TransientRun:
     """Run every model of the scenario's [transient] section on the same s grid.
 
@@ -515,6 +522,5 @@ def solve_transient(scenario: Scenario | str | os.PathLike | Mapping) -> Transie
         for k, v in vals.items():
             if not np.all(np.isfinite(v)):
                 raise ValueError(f"the {name} model gave non-finite {k}; check the inputs")
-    timed = scn.slip.Vr is not None or (tr.input is not None and "t" in tr.input)
-    t_out = s_out / scn.slip.rolling_speed if timed else None
+    t_out = s_out / scn.slip.rolling_speed if carries_time(scn) else None
     return TransientRun(scenario=scn, s=s_out, models=out, full=full, t=t_out)

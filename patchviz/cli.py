@@ -13,8 +13,9 @@ starts the browser explorer (:mod:`patchviz.explorer`; with N > 1 processes behi
 ``patchviz export SCENARIO --out DIR [--formats png,svg,glb,csv,json,toml,html] [--zip]`` writes
 what the explorer's export control writes, without a browser (the 3D view drawn with
 matplotlib), with a progress bar on stderr. ``patchviz figures --out DIR [--grid N_XI N_ETA]``
-renders every preset that reproduces a figure of the book as a PNG and writes ``index.md``
-beside them (the numbers the book prints against the values computed).
+renders every preset that reproduces a figure of the book, and every preset beyond the book, as
+a PNG and writes ``index.md`` beside them (the numbers the book prints, or the preset's note
+quotes, against the values computed).
 
 ``patchviz fit DATA --out FITTED.toml [--convention iso|sae|book] [--params C_sigma,mu,...]
 [--fz F1,F2,...] [--weight uniform|slope] [--loss linear|soft_l1|huber|cauchy|arctan] [--base
@@ -163,14 +164,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     f = sub.add_parser(
         "figures",
-        help="regenerate every figure of the book from the presets, with an index",
-        description="Render each preset with a figure reference (Fig. X.Y) as a PNG and write index.md "
-        "setting it beside the numbers the book prints and the values computed.",
+        help="regenerate every figure of the book and the presets beyond it, with an index",
+        description="Render each preset with a figure reference (Fig. X.Y) or beyond the book as a PNG and "
+        "write index.md setting it beside the numbers the book prints (or its note quotes) and the values "
+        "computed.",
     )
     f.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     f.add_argument("--grid", nargs=2, type=_grid_int, default=None, metavar=("N_XI", "N_ETA"),
                    help="solve every figure on this grid (default: each preset's own)")  # fmt: skip
-    f.add_argument("--only", default=None, metavar="LIST", help="comma-separated figures, e.g. 3.1,4.2")
+    f.add_argument("--only", default=None, metavar="LIST",
+                   help="comma-separated figures, e.g. 3.1,4.2, preset stems beyond the book, e.g. "
+                   "beyond_uniform_pressure, or beyond (all of those)")  # fmt: skip
     f.set_defaults(func=_cmd_figures)
 
     ft = sub.add_parser(
@@ -561,10 +565,13 @@ def _cmd_figures(args: argparse.Namespace) -> int:
         bar.close()
         return _fail(e)
     bar.close()
-    bad = [f"Fig. {e.figure}: {bv.label}" for e in entries for bv, v in e.values if bv.check(v) is False]
+    bad = [(figures.is_beyond(e.figure), f"{figures.figure_name(e.figure)}: {bv.label}")
+           for e in entries for bv, v in e.values if bv.check(v) is False]  # fmt: skip
     _print(f"wrote {len(entries)} figure(s) and index.md to {out}")
-    for b in bad:
-        print(f"patchviz: note: differs from the book: {b}", file=sys.stderr)
+    for is_note, b in bad:
+        print(
+            f"patchviz: note: differs from the {'preset note' if is_note else 'book'}: {b}", file=sys.stderr
+        )
     return EXIT_OK
 
 

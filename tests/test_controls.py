@@ -28,7 +28,7 @@ def test_every_control_is_declared_once_with_label_unit_range_and_target():
     assert len({c.label for c in CONTROLS}) == len(CONTROLS)
     for c in CONTROLS:
         assert c.kind in ("slider", "number", "checkbox", "dropdown"), c.key
-        assert c.tab in ("Explore", "Tyre", "Display"), c.key
+        assert c.tab in ("Explore", "Tyre", "Display", "Transient"), c.key
         if c.unit:
             assert c.label.endswith(f"({c.unit})"), c.label
         if c.kind in ("slider", "number"):

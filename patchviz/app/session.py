@@ -429,9 +429,11 @@ class ClientSession:
             except (ValueError, OSError) as exc:
                 self.notify_error("Preset not loaded", exc)
                 return
+            st = self.state.with_scenario(scn)
+            st = replace(st, display=replace(st.display, time_axis=None))  # the preset's own time axis
             self.transient.sync_from(scn)
             self._set_camera()
-            self.set_state(self.state.with_scenario(scn))
+            self.set_state(st)
             self.submit(False)  # at once: whoever sees the new state sees its frame pending
 
     def _load_preset_list(self) -> tuple[str, ...]:
@@ -494,10 +496,11 @@ class ClientSession:
         self.renders += 1
 
     def _plot_data(self, scn: Scenario, result: Any, coarse: bool, run: Any = None,
-                   s_bar: float | None = None) -> dict[str, PlotData]:  # fmt: skip
+                   s_bar: float | None = None, time_axis: str | None = None,
+                   ) -> dict[str, PlotData]:  # fmt: skip
         """The view plan's plots (:mod:`patchviz.viz.viewplan`) from the session's sweep cache;
         the exact theory's sweeps give the render gate back while they run."""
-        plan = plan_view(scn, result, run=run, s_bar=s_bar)
+        plan = plan_view(scn, result, run=run, s_bar=s_bar, time_axis=time_axis)
         notes: list[str] = []
         out = plot_data(plan, DRAG if coarse else REST, self.cache, notes, around_sweeps=gate_released)
         for n in notes:
@@ -568,7 +571,8 @@ class ClientSession:
         plots = None
         if (not coarse) or (now - self._last_plot_time >= PLOT_INTERVAL):
             steady = snap if run.full is None else api.solve(steady_scn, fields=False)
-            plots = self._plot_data(req.scenario.replace(transient=None), steady, coarse, run, s_bar)
+            plots = self._plot_data(req.scenario.replace(transient=None), steady, coarse, run, s_bar,
+                                    req.transient.time_axis)  # fmt: skip
         self._write_frame(tscn, req.display, scene, snap, plots, now)
         with self.client.atomic():
             panel.readout.content = panel.readout_md(run, s_bar)

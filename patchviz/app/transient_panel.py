@@ -2,8 +2,11 @@
 
 The panel defines the input (a step from the initial condition to the slips of the Explore tab),
 the initial condition (undeformed, or the steady state of other slips), the run length and the
-models; it shows a timeline in s̄ = s/2a with play/pause, single steps, a speed and scrubbing.
-Only changing an input recomputes the run; stepping and scrubbing show stored results.
+models; it shows a timeline with play/pause, single steps, a speed and scrubbing, against the
+axis the "Timeline and plots against" control chooses (declared in the control table,
+:mod:`patchviz.viz.controls`): s̄ = s/2a, the distance s (m) or the time t = s/Vr. The slider
+and its readout are in that axis's unit; the panel keeps the position as s̄ internally. Only
+changing an input recomputes the run; stepping and scrubbing show stored results.
 """
 
 from __future__ import annotations
@@ -19,7 +22,9 @@ import viser
 
 from .. import api
 from ..scenario import Scenario, scenario_from_dict
+from ..viz.controls import time_axis_of
 from ..viz.plots import LEGEND, MODEL_LABELS
+from ..viz.viewplan import TimeAxis, make_time_axis
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -29,6 +34,12 @@ INITIAL_LABELS = ("undeformed", "steady state of the initial slips")
 PROGRAM_LABELS = ("step at s = 0", "ramp", "sine")
 SINE_SAMPLES = 241
 PLAY_DT = 0.05  # s between playback frames
+S_BAR_STEP = 0.005  # the timeline's step in s̄ (converted to the axis shown)
+
+
+def _nice_step(x: float) -> float:
+    """The power of ten at or below ``x`` (> 0): a slider step in the axis's unit."""
+    return 10.0 ** math.floor(math.log10(x)) if x > 0 and math.isfinite(x) else S_BAR_STEP
 
 
 @dataclass(frozen=True)
@@ -38,6 +49,7 @@ class TransientRequest:
     on: bool
     scenario: Scenario | None  # the scenario with its [transient] section, None when off
     s_bar: float  # current s/2a
+    time_axis: str = "s_bar"  # the axis of the timeline and the transient plots ("s_bar", "s", "t")
 
 
 class TransientPanel:
@@ -52,6 +64,8 @@ class TransientPanel:
         self._run: Any = None
         self._run_key: Any = None
         self._lock = threading.Lock()
+        self._axis: TimeAxis = make_time_axis(session.scenario, "s_bar")  # the axis the timeline shows
+        self._length = 3.0  # run length, s̄
         with tab:
             h["on"] = gui.add_checkbox("Transient mode", False)
             with gui.add_folder("Input and initial condition"):
@@ -75,7 +89,8 @@ class TransientPanel:
                     h[f"m_{name}"] = gui.add_checkbox(label, name in ("full_contact_patch", "two_regime"))
             with gui.add_folder("Timeline"):
                 self.hint = gui.add_markdown("")
-                h["s_bar"] = gui.add_slider("s̄ = s/2a (-)", 0.0, 3.0, 0.005, 0.0)
+                session.widgets.build("Transient", session.state)  # the time axis (control table)
+                h["s_bar"] = gui.add_slider(self._axis.label, 0.0, 3.0, S_BAR_STEP, 0.0)
                 h["play"] = gui.add_button("Play / pause (space)", icon=viser.Icon.PLAYER_PLAY)
                 h["back"] = gui.add_button("Step back (←)", icon=viser.Icon.PLAYER_TRACK_PREV)
                 h["fwd"] = gui.add_button("Step forward (→)", icon=viser.Icon.PLAYER_TRACK_NEXT)
@@ -120,6 +135,39 @@ class TransientPanel:
 
     def models(self) -> list[str]:
         return [m for m in MODEL_LABELS if self.h[f"m_{m}"].value]
+
+    @property
+    def s_bar(self) -> float:
+        """The timeline's position as s̄ = s/2a (the slider shows it in the axis's unit)."""
+        return self._axis.to_s_bar(float(self.h["s_bar"].value))
+
+    @property
+    def axis(self) -> TimeAxis:
+        """The axis the timeline shows."""
+        return self._axis
+
+    def _put_s_bar(self, v: float) -> None:
+        """Set the slider to s̄ = ``v`` (clamped to the run), in the axis's unit (syncing mode)."""
+        v = min(max(float(v), 0.0), self._length)
+        with self.session.syncing():
+            self.h["s_bar"].value = min(self._axis.of_s_bar(v), float(self.h["s_bar"].max))
+
+    def _show_axis(self, axis: TimeAxis, length: float) -> None:
+        """Show the timeline against ``axis`` over a run of ``length`` (s̄), keeping its position
+        (call it under the session's lock)."""
+        if axis == self._axis and length == self._length:
+            return
+        sb = min(self.s_bar, length)
+        sl = self.h["s_bar"]
+        with self.session.syncing():
+            if sl.label != axis.label:
+                sl.label = axis.label
+            step = S_BAR_STEP if axis.key == "s_bar" else _nice_step(axis.of_s_bar(S_BAR_STEP))
+            sl.step = step
+            sl.precision = max(0, -int(math.floor(math.log10(step))))
+            sl.max = axis.of_s_bar(length)
+            self._axis, self._length = axis, float(length)
+            sl.value = min(axis.of_s_bar(sb), float(sl.max))
 
     def transient_scenario(self, base: Scenario) -> Scenario:
         """``base`` with a [transient] section from the controls (validated)."""
@@ -172,9 +220,13 @@ class TransientPanel:
         return {"s": s_.tolist(), **{k: (float(v) * w).tolist() for k, v in values.items()}}
 
     def request(self, base: Scenario) -> TransientRequest:
+        """The transient part of a render request (under the session's lock); the timeline is
+        shown against the state's time axis first (its unit follows the axis and Vr)."""
         if not self.on:
             return TransientRequest(False, None, 0.0)
-        return TransientRequest(True, self.transient_scenario(base), float(self.h["s_bar"].value))
+        tscn = self.transient_scenario(base)
+        self._show_axis(make_time_axis(tscn, time_axis_of(self.session.state)), self._length)
+        return TransientRequest(True, tscn, self.s_bar, self._axis.key)
 
     def sync_from(self, scn: Scenario) -> None:
         """Set the transient controls from a scenario's [transient] section (e.g. a preset);
@@ -185,8 +237,8 @@ class TransientPanel:
             if tr is not None:
                 length = min(max(tr.distance / (2.0 * scn.tyre.a), 0.5), 8.0)
                 h["length"].value = length
-                h["s_bar"].max = length
-                h["s_bar"].value = 0.0
+                self._show_axis(make_time_axis(scn, None), length)  # a preset opens with its own axis
+                self._put_s_bar(0.0)
                 for m in MODEL_LABELS:
                     h[f"m_{m}"].value = m in tr.models
                 steady = tr.initial == "steady" and tr.initial_slip is not None
@@ -219,11 +271,8 @@ class TransientPanel:
         if s.in_sync or s.closed:
             return
         self._update_visibility()
-        length = float(self.h["length"].value)
-        with s.syncing():
-            self.h["s_bar"].max = length
-            if self.h["s_bar"].value > length:
-                self.h["s_bar"].value = length
+        with s.lock:
+            self._show_axis(self._axis, float(self.h["length"].value))
         try:
             if self.on:
                 self.transient_scenario(s.scenario)  # validate now: the user sees errors at once
@@ -244,7 +293,7 @@ class TransientPanel:
         run = self._run
         n_xi = s.scenario.solve.grid[0]
         d = 1.0 / n_xi if run is None else float(np.median(np.diff(run.s))) / (2.0 * s.scenario.tyre.a)
-        self._set_s_bar(float(self.h["s_bar"].value) + direction * d)
+        self._set_s_bar(self.s_bar + direction * d)
 
     def set_s_bar(self, v: float) -> None:
         """Move the timeline to s̄ = v (clamped to the run) and render."""
@@ -252,9 +301,8 @@ class TransientPanel:
 
     def _set_s_bar(self, v: float) -> None:
         s = self.session
-        v = min(max(v, 0.0), float(self.h["s_bar"].max))
-        with s.syncing():
-            self.h["s_bar"].value = v
+        with s.lock:
+            self._put_s_bar(v)
         s.submit(False)
 
     def toggle_play(self) -> None:
@@ -267,7 +315,7 @@ class TransientPanel:
                 t.join(timeout=1.0)  # the timeline stops before this returns
             return
         if self._play_thread is None or not self._play_thread.is_alive():
-            if float(self.h["s_bar"].value) >= float(self.h["s_bar"].max) - 1e-9:
+            if self.s_bar >= self._length - 1e-9:
                 self._set_s_bar(0.0)
             self._play_thread = threading.Thread(target=self._play_loop, daemon=True, name="patchviz-play")
             self._play_thread.start()
@@ -279,9 +327,9 @@ class TransientPanel:
             if not self._playing:  # paused while asleep: leave the timeline where it is
                 break
             now = time.monotonic()
-            v = float(self.h["s_bar"].value) + float(self.h["speed"].value) * (now - last)
+            v = self.s_bar + float(self.h["speed"].value) * (now - last)
             last = now
-            top = float(self.h["s_bar"].max)
+            top = self._length
             if v >= top:
                 self._set_s_bar(top)
                 self._playing = False
@@ -307,6 +355,9 @@ class TransientPanel:
     def readout_md(self, run: Any, s_bar: float) -> str:
         full = run.full
         parts = [f"s̄ = {s_bar:.3f}, s = {s_bar * 2 * run.scenario.tyre.a * 1000:.1f} mm"]
+        if run.t is not None or self._axis.key == "t":  # t = s/Vr
+            t_axis = make_time_axis(run.scenario, "t")
+            parts[0] += f", t = {t_axis.of_s_bar(s_bar):.4g} {t_axis.unit} (Vr = {t_axis.Vr:g} m/s)"
         if full is not None:
             s = s_bar * 2.0 * run.scenario.tyre.a
             sp = np.asarray(full.sigma_prime)

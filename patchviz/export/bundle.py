@@ -138,7 +138,8 @@ def export_state(
     else:
         result = steady
         notes.append("the run has no full contact patch model: the 3-D view is the steady state")
-    plots = plot_data(plan_view(steady_scn, steady, run=run, s_bar=sb), EXPORT, SweepCache(), notes)
+    plan = plan_view(steady_scn, steady, run=run, s_bar=sb, time_axis=display.time_axis)
+    plots = plot_data(plan, EXPORT, SweepCache(), notes)
     return ExportState(scn, display, result, plots, run, sb, camera, notes)
 
 

@@ -1,8 +1,11 @@
-"""``patchviz figures``: every preset that reproduces a figure of the book, rendered as a PNG,
-and an index (Markdown) that sets each figure beside the numbers the book prints and the values
-patchviz computes.
+"""``patchviz figures``: every preset that reproduces a figure of the book, and every preset
+beyond the book, rendered as a PNG, and an index (Markdown) that sets each figure beside the
+numbers the book prints (or the preset's note quotes) and the values patchviz computes.
 
-Every shipped preset whose [meta] reference is "Fig. X.Y" is picked up (:func:`figure_presets`);
+Every shipped preset whose [meta] reference is "Fig. X.Y" is picked up (:func:`figure_presets`),
+and every one whose reference starts with "Beyond the book" (keyed by its file stem, e.g.
+``beyond_uniform_pressure``; drawn with the book's parabolic + Coulomb tyre dashed beside it,
+from the explorer's view plan, and a transient in time against t = s/Vr);
 a figure with a dedicated renderer in :data:`RENDERERS` is drawn like the book's (the same
 inputs: the three slips of Fig. 3.1, the snapshots s̄ = 0, 1/3, 2/3, 1 of Fig. 4.2, ...); any
 other (a preset added later) gets the generic rendering: its 3-D view and the Fy, Mz curves of a
@@ -14,7 +17,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,9 +27,11 @@ from .. import api, sweeps
 from ..core import models
 from ..presets import shipped_preset_dir
 from ..scenario import Scenario, load_scenario
-from ..viz.plots import MODEL_LABELS, make_plot_data
+from ..sweeps import Curve, CurveFamily
+from ..viz.plots import MODEL_LABELS, make_overlay_plot_data, make_plot_data
 from ..viz.scene import DisplayOptions, build_patch_scene, build_static_scene
-from ..viz.viewplan import REST, plan_view, plot_data, transient_plot_data
+from ..viz.viewplan import REST, book_baseline, make_time_axis, plan_view, plot_data, transient_plot_data
+from . import beyond
 from .book import BOOK, BookValue
 from .common import Progress, axis_label, check_finite, figure_bytes, new_figure, no_progress
 from .plots import draw_plot
@@ -54,21 +59,42 @@ def figure_key(reference: str) -> str | None:
     return f"{m.group(1)}.{m.group(2)}" if m else None
 
 
-def _sort_key(fig: str) -> tuple[int, int]:
+def is_beyond(figure: str) -> bool:
+    """True for the key of a preset beyond the book (a file stem, not "X.Y")."""
+    return figure_key(f"Fig. {figure}") is None
+
+
+def _sort_key(fig: str) -> tuple[int, int, int, str]:
+    if is_beyond(fig):
+        return 1, 0, 0, fig
     a, b = fig.split(".")
-    return int(a), int(b)
+    return 0, int(a), int(b), ""
 
 
 def figure_presets(folder: Path | None = None) -> list[tuple[str, Path, Scenario]]:
-    """(figure, path, scenario) of every preset with ``reference = "Fig. X.Y"``, by figure."""
+    """(figure, path, scenario) of every preset with ``reference = "Fig. X.Y"`` (figure "X.Y"),
+    by figure, then of every preset beyond the book (figure: its file stem)."""
     folder = Path(folder) if folder is not None else shipped_preset_dir()
     out = []
     for p in sorted(folder.glob("*.toml")):
         scn = load_scenario(p)
-        key = figure_key(scn.meta.get("reference", ""))
+        ref = scn.meta.get("reference", "")
+        key = figure_key(ref)
+        if key is None and ref.startswith(beyond.GROUP):
+            key = p.stem
         if key is not None:
             out.append((key, p, scn))
     return sorted(out, key=lambda t: (_sort_key(t[0]), t[1].name))
+
+
+def png_name(figure: str) -> str:
+    """The PNG of a figure: ``fig_X_Y.png``, or ``<stem>.png`` beyond the book."""
+    return f"{figure}.png" if is_beyond(figure) else f"fig_{figure.replace('.', '_')}.png"
+
+
+def figure_name(figure: str) -> str:
+    """The figure's name in messages: "Fig. X.Y", or the preset's stem beyond the book."""
+    return figure if is_beyond(figure) else f"Fig. {figure}"
 
 
 def with_grid(scn: Scenario, grid: tuple[int, int] | None) -> Scenario:
@@ -448,22 +474,117 @@ def _generic(fig: Any, scn: Scenario) -> None:
     draw_plot(fig.add_subplot(1, 3, 3), plots["lateral_Mz"])
 
 
+# ------------------------------------------------------------------------------ beyond the book
+def _row_beside_book(ax: Any, scns: list[tuple[str, Scenario]], key: str, title: str) -> None:
+    """The centre-row stress ``key`` of each (label, scenario) solid with its friction bounds
+    (μs·qz dotted and, for a law with a kinetic coefficient, μk·qz dash-dotted), and the book's
+    tyre (parabolic pressure (3.9), Coulomb with μ = μs) of the first one dashed."""
+    book = book_baseline(scns[0][1])
+    rb = _row(api.solve(book))
+    ax.plot(rb["xi_bar"], check_finite(f"book {key}", rb[key]), color="0.35", ls="--", lw=1.4,
+            label="the book's tyre (parabola, Coulomb)")  # fmt: skip
+    for i, (lab, scn) in enumerate(scns):
+        row = _row(api.solve(scn))
+        ax.plot(row["xi_bar"], check_finite(f"{lab} {key}", row[key]), color=COLORS[i % 7], lw=1.8, label=lab)
+    mu_s = float(scns[0][1].tyre.mu)
+    law = scns[0][1].tyre.friction
+    ax.plot(row["xi_bar"], mu_s * row["qz"], color="0.45", lw=1.0, ls=":", label="μs·qz")
+    mu_k = getattr(law, "mu_k", None)
+    if mu_k is not None and mu_k < mu_s:
+        ax.plot(row["xi_bar"], mu_k * row["qz"], color="0.45", lw=1.0, ls="-.", label="μk·qz")
+    _stress_axes(ax, title, f"{key} [kPa]")
+
+
+def _beyond_steady(fig: Any, scn: Scenario) -> None:
+    """A law beyond the book, steady state: the centre-row stress beside the book's tyre, the
+    3-D view and the view plan's Fy and Mz curves (the book's tyre dashed)."""
+    r = api.solve(scn)
+    _row_beside_book(fig.add_subplot(2, 2, 1), [(f"this law, σy = {scn.slip.sigma_y:g}", scn)], "qy",
+                     "lateral stress qy on the centre line")  # fmt: skip
+    _view(fig.add_subplot(2, 2, 2, projection="3d"), r, scn)
+    plots = plot_data(plan_view(scn, r), REST)  # the explorer's view plan
+    draw_plot(fig.add_subplot(2, 2, 3), plots["lateral_Fy"])
+    draw_plot(fig.add_subplot(2, 2, 4), plots["lateral_Mz"])
+
+
+def _beyond_speed(fig: Any, scn: Scenario) -> None:
+    """Speed-dependent friction: the view plan's Fy(σy) at the preset's Vr, Fy(σy) at the three
+    speeds of the note, and the centre-row stress at each, the book's tyre dashed."""
+    r = api.solve(scn)
+    plots = plot_data(plan_view(scn, r), REST)
+    draw_plot(fig.add_subplot(2, 2, 1), plots["lateral_Fy"])
+    at = [(f"Vr = {vr:g} m/s", scn.with_overrides([("slip", "Vr", vr)])) for vr in beyond.SPEEDS]
+    fams = [sweeps.lateral_curves(s, longitudinal=(0.0,), n=121)[0] for _, s in at]
+    book = sweeps.lateral_curves(book_baseline(scn), longitudinal=(0.0,), n=121)[0]
+    curves = tuple(Curve(c.x_key, c.y_key, c.x, c.y, {"Vr": vr})
+                   for f, vr in zip(fams, beyond.SPEEDS) for c in f.curves[:1])  # fmt: skip
+    fam = CurveFamily("speeds", "Fy against σy at three rolling speeds", "", curves)
+    pd = make_overlay_plot_data(fam, CurveFamily(book.name, book.title, "", book.curves[:1]),
+                                tags=("this law", "book"))  # fmt: skip
+    labels = [f"Vr = {vr:g} m/s" for vr in beyond.SPEEDS] + ["the book's tyre (Coulomb, μ = μs)"]
+    draw_plot(fig.add_subplot(2, 2, 2), replace(pd, labels=tuple(labels[: len(pd.labels)])),
+              highlight_first=False)  # fmt: skip
+    _row_beside_book(
+        fig.add_subplot(2, 2, 3), at, "qy", f"qy on the centre line at σy = {scn.slip.sigma_y:g}"
+    )
+    _view(fig.add_subplot(2, 2, 4, projection="3d"), r, scn)
+
+
+def _beyond_transient(fig: Any, scn: Scenario) -> None:
+    """A transient in time at two speeds: Fy against t = s/Vr (the relaxation is faster at the
+    higher speed) and against s̄ = s/2a, the book's axis (nearly one curve); the steady Fy and
+    its 63 % dashed, the time to reach it marked."""
+    steady = float(api.solve(scn.replace(transient=None), fields=False).Fy)
+    runs = [(vr, beyond.timed_run(scn, vr)) for vr in beyond.TIMED_SPEEDS]
+    for k, axis in enumerate(("t", "s_bar")):
+        ax = fig.add_subplot(1, 2, k + 1)
+        for i, (vr, run) in enumerate(runs):
+            pd = transient_plot_data(run, 0.0, axis)["transient_Fy"]  # the view plan's axis
+            ta = make_time_axis(run.scenario, axis)
+            x = ta.of_s(np.asarray(run.s, dtype=float))
+            fy = check_finite(f"Fy at Vr = {vr:g}", run.models["full_contact_patch"]["Fy"])
+            ax.plot(x, fy, color=COLORS[i], lw=1.8, label=f"Vr = {vr:g} m/s")
+            t63 = beyond.rise_time(run, beyond.RISE * steady)
+            if math.isfinite(t63):
+                x63 = ta.of_s(t63 * vr)
+                ax.plot([x63], [beyond.RISE * steady], "o", color=COLORS[i], ms=6,
+                        label=f"63 % at {axis_value(ta, x63)}")  # fmt: skip
+        ax.axhline(steady, color="0.35", ls="--", lw=1.2, label=f"steady Fy = {steady:.0f} N")
+        ax.axhline(beyond.RISE * steady, color="0.6", ls="--", lw=0.9, label="63 % of the steady Fy")
+        ax.set_xlabel(axis_label(pd.x_label))
+        ax.set_ylabel(axis_label("Fy (N)"))
+        ax.set_title(f"Fy against {'time t = s/Vr' if axis == 't' else 's̄ = s/2a (the book’s axis)'}",
+                     fontsize=10)  # fmt: skip
+        ax.grid(True, lw=0.4, alpha=0.5)
+        ax.legend(fontsize=7, loc="lower right")
+
+
+def axis_value(ta: Any, x: float) -> str:
+    """A value on a time axis with its unit ("13.8 ms", "s̄ = 0.92")."""
+    return f"s̄ = {x:.3g}" if ta.key == "s_bar" else f"{x:.3g} {ta.unit}"
+
+
 RENDERERS: dict[str, Callable[[Any, Scenario], None]] = {
     "3.1": _fig_3_1, "3.2": _fig_3_2, "3.3": _fig_3_3, "3.4": _fig_3_4, "3.5": _fig_3_5, "3.6": _fig_3_6,
     "3.7": _fig_3_7, "4.1": _fig_4_1, "4.2": _four_snapshots, "4.3": _four_snapshots, "4.4": _fig_4_4,
     "4.5": _fig_4_5, "5.2": _fig_5_2, "5.3": _fig_5_3, "5.4": _fig_5_3,
     "6.1": _fig_6_1, "6.2": _fig_6_2, "6.3": _fig_6_3, "6.4": _fig_6_4, "6.5": _fig_6_5,
+    "beyond_uniform_pressure": _beyond_steady, "beyond_bimodal_pressure": _beyond_steady,
+    "beyond_static_kinetic": _beyond_steady, "beyond_speed_dependence": _beyond_speed,
+    "beyond_transient_time": _beyond_transient,
 }  # fmt: skip
 
 
 def display_title(figure: str, scn: Scenario) -> str:
-    """The preset's title, prefixed with "Fig. X.Y" unless it already starts with it."""
+    """The preset's title, prefixed with "Fig. X.Y" unless it already starts with it (beyond
+    the book: the title)."""
     t = scn.title
-    return t if t.startswith(f"Fig. {figure}") else f"Fig. {figure}: {t}"
+    return t if is_beyond(figure) or t.startswith(f"Fig. {figure}") else f"Fig. {figure}: {t}"
 
 
 def render_figure(figure: str, scn: Scenario, width: int = WIDTH, height: int = HEIGHT) -> bytes:
-    """The PNG of one figure preset (its dedicated renderer, or the generic one)."""
+    """The PNG of one figure preset (its dedicated renderer, or the generic one; a preset beyond
+    the book without one of its own: the steady or transient generic rendering)."""
     fig = new_figure(width, height)
     RENDERERS.get(figure, _generic)(fig, scn)
     fig.suptitle(display_title(figure, scn), fontsize=11)
@@ -482,9 +603,20 @@ def _md(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
+def _values_table(e: FigureEntry, source: str) -> list[str]:
+    if not e.values:
+        return [f"The {source} prints no numbers for this figure.", ""]
+    lines = [f"| quantity | the {source} | patchviz | unit | |", "|---|---|---|---|---|"]
+    for bv, v in e.values:
+        ok = bv.check(v)
+        mark = "–" if ok is None else ("✓" if ok else "✗")
+        lines.append(f"| {_md(bv.label)} | {_md(bv.printed)} | {_fmt(v)} | {bv.unit} | {mark} |")
+    return [*lines, ""]
+
+
 def write_index(entries: list[FigureEntry], out: Path, grid: tuple[int, int] | None) -> Path:
     """``index.md``: per figure the PNG, the preset's note, and a table of the book's numbers
-    against the values patchviz computed."""
+    (beyond the book: the numbers its note quotes) against the values patchviz computed."""
     lines = [
         "# The book's figures, regenerated by patchviz",
         "",
@@ -495,28 +627,30 @@ def write_index(entries: list[FigureEntry], out: Path, grid: tuple[int, int] | N
         f"Grid: {'each preset’s own' if grid is None else f'{grid[0]} × {grid[1]} (n_ξ × n_η)'}.",
         "",
     ]
+    first_beyond = True
     for e in entries:
         scn = e.scenario
+        if is_beyond(e.figure) and first_beyond:
+            first_beyond = False
+            lines += ["# Beyond the book", "",
+                      "Presets with laws the book does not treat, or a transient in time; each drawn beside "
+                      "the book's tyre (parabolic pressure, Coulomb friction with μ = μs) dashed, the tables "
+                      "set the numbers the preset's note quotes beside the values computed.", ""]  # fmt: skip
+        alt = e.figure if is_beyond(e.figure) else f"Fig. {e.figure}"
         lines += [f"## {_md(display_title(e.figure, scn))}", "", f"Preset: `{e.path.name}`", "",
-                  f"![Fig. {e.figure}]({e.png})", ""]  # fmt: skip
+                  f"![{alt}]({e.png})", ""]  # fmt: skip
         if scn.meta.get("note"):
             lines += [f"*What to look at:* {_md(scn.meta['note'])}", ""]
-        if e.values:
-            lines += ["| quantity | the book | patchviz | unit | |", "|---|---|---|---|---|"]
-            for bv, v in e.values:
-                ok = bv.check(v)
-                mark = "–" if ok is None else ("✓" if ok else "✗")
-                lines.append(f"| {_md(bv.label)} | {_md(bv.printed)} | {_fmt(v)} | {bv.unit} | {mark} |")
-            lines.append("")
-        else:
-            lines += ["The book prints no numbers for this figure.", ""]
+        lines += _values_table(e, "note" if is_beyond(e.figure) else "book")
     path = out / "index.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
 
 def book_values(figure: str, scn: Scenario) -> tuple[tuple[BookValue, float], ...]:
-    """(book value, computed value) of one figure."""
+    """(book value, computed value) of one figure (beyond the book: the note's values)."""
+    if is_beyond(figure):
+        return beyond.note_values(figure, scn)
     return tuple((bv, float(bv.compute(scn))) for bv in BOOK.get(figure, ()))
 
 
@@ -527,19 +661,24 @@ def run_figures(
     progress: Progress = no_progress,
     only: tuple[str, ...] | None = None,
 ) -> list[FigureEntry]:
-    """Render every figure preset into ``out`` (created) as ``fig_X_Y.png`` and write ``index.md``."""
+    """Render every figure preset into ``out`` (created) as ``fig_X_Y.png`` (beyond the book:
+    ``<stem>.png``) and write ``index.md``. ``only``: figures "X.Y", stems, or "beyond" (every
+    preset beyond the book)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     found = figure_presets(folder)
     if only:
-        found = [t for t in found if t[0] in only]
+        found = [t for t in found if t[0] in only or ("beyond" in only and is_beyond(t[0]))]
     if not found:
-        raise ValueError('no preset with a figure reference (reference = "Fig. X.Y") was found')
+        raise ValueError(
+            'no preset with a figure reference (reference = "Fig. X.Y", or "Beyond the book: ...") was found'
+            + (f" among {', '.join(only)}" if only else "")
+        )
     entries = []
     for k, (figure, path, scn) in enumerate(found):
-        progress(k / len(found), f"Fig. {figure}")
+        progress(k / len(found), figure_name(figure))
         s = with_grid(scn, grid)
-        png = f"fig_{figure.replace('.', '_')}.png"
+        png = png_name(figure)
         (out / png).write_bytes(render_figure(figure, s))
         entries.append(FigureEntry(figure, path, s, png, book_values(figure, s)))
     write_index(entries, out, grid)
@@ -547,5 +686,5 @@ def run_figures(
     return entries
 
 
-__all__ = ["FigureEntry", "RENDERERS", "figure_presets", "render_figure", "run_figures", "write_index",
-           "axis_label"]  # fmt: skip
+__all__ = ["FigureEntry", "RENDERERS", "figure_name", "figure_presets", "is_beyond", "png_name",
+           "render_figure", "run_figures", "write_index", "axis_label"]  # fmt: skip

@@ -5,12 +5,15 @@ PillowWriter) or an MP4 (only when ffmpeg is installed).
 The recorder is a throwaway ``viser.ViserServer(port=0)`` on 127.0.0.1: the scene serializer
 records only ``server.scene``, so each frame's nodes are written there (static road nodes once,
 the patch nodes per frame, a sleep between frames) and :meth:`as_html` gives the page with a
-play/pause/scrub bar. A steady scenario gives a one-frame page of the same scene.
+play/pause/scrub bar. A steady scenario gives a one-frame page of the same scene. Every frame
+of a run carries its caption (:func:`frame_caption`: s, s̄ = s/2a and t = s/Vr), a label in the
+HTML page's scene and the title of a GIF or MP4 frame.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import shutil
 import tempfile
@@ -20,7 +23,15 @@ from typing import Any
 import numpy as np
 
 from ..core.result import SteadyResult
-from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene
+from ..viz.scene import (
+    DisplayOptions,
+    LabelItem,
+    SceneData,
+    book_to_scene,
+    build_patch_scene,
+    build_static_scene,
+)
+from ..viz.viewplan import make_time_axis
 from .common import Progress, check_finite, new_figure, no_progress
 from .scene_writer import SceneWriter
 from .view3d import check_scene, draw_scene
@@ -38,10 +49,26 @@ def frame_distances(run: Any, max_frames: int = MAX_FRAMES) -> np.ndarray:
     return ss[idx]
 
 
+def frame_caption(run: Any, s: float) -> str:
+    """The caption of the frame at distance ``s`` (m): s, s̄ = s/2a and the time t = s/Vr at the
+    run's rolling speed (slip.Vr, or the default of :attr:`~patchviz.scenario.SlipSpec.rolling_speed`)."""
+    t = make_time_axis(run.scenario, "t")
+    s_bar = float(s) / t.a2
+    time = f"t = s/Vr = {t.of_s(s):.4g} {t.unit} (Vr = {t.Vr:g} m/s)"
+    return f"s = {float(s):.4f} m · s̄ = s/2a = {s_bar:.3f} · {time}"
+
+
+def _with_caption(scene: SceneData, text: str, a: float, b: float) -> SceneData:
+    """``scene`` with the caption label beside the patch (left of it, above the road)."""
+    pos = book_to_scene(0.0, -(b + 0.8 * a), -0.3 * a)
+    return dataclasses.replace(scene, labels={**scene.labels, "/patch/labels/caption": LabelItem(text, pos)})
+
+
 def frames(
     run: Any, display: DisplayOptions, max_frames: int = MAX_FRAMES, progress: Progress = no_progress
 ) -> list[tuple[float, SteadyResult, SceneData]]:
-    """(s, result, patch scene) per frame, the scenes built by :func:`build_patch_scene`."""
+    """(s, result, patch scene) per frame, the scenes built by :func:`build_patch_scene`, each
+    with its caption (:func:`frame_caption`) as a label."""
     out = []
     dist = frame_distances(run, max_frames)
     # one magnification and height for the whole run, so the frames are comparable
@@ -52,8 +79,10 @@ def frames(
         from ..viz.scene import BRISTLE_TARGET_FRAC
 
         opts = _replace(display, bristle_magnification=BRISTLE_TARGET_FRAC * run.scenario.tyre.a / umax)
+    p = run.scenario.tyre
     for k, (s, r) in enumerate(zip(dist, snaps)):
-        out.append((float(s), r, build_patch_scene(r, opts, scenario=run.scenario)))
+        scene = build_patch_scene(r, opts, scenario=run.scenario)
+        out.append((float(s), r, _with_caption(scene, frame_caption(run, float(s)), p.a, p.b)))
         progress((k + 1) / len(dist), f"frame {k + 1}/{len(dist)}")
     return out
 
@@ -131,7 +160,8 @@ def animation_bytes(
     progress: Progress = no_progress,
 ) -> bytes:
     """The frames drawn with mplot3d into a GIF (PillowWriter) or an MP4 (FFMpegWriter; a
-    ValueError when ffmpeg is missing). Each frame shows s̄ = s/2a and Fx, Fy, Mz."""
+    ValueError when ffmpeg is missing). Each frame's title shows its caption (s, s̄ = s/2a,
+    t = s/Vr: the label of the frame's scene) and Fx, Fy, Mz."""
     from matplotlib import animation
 
     if fmt not in ("gif", "mp4"):
@@ -140,7 +170,6 @@ def animation_bytes(
         raise ValueError("MP4 export needs ffmpeg on the PATH; install ffmpeg or choose GIF")
     if not run_frames:
         raise ValueError("export of the animation: no frames")
-    a2 = 2.0 * run_frames[0][1].params.a
     fig = new_figure(width, height)
     writer = animation.PillowWriter(fps=fps) if fmt == "gif" else animation.FFMpegWriter(fps=fps)
     with tempfile.TemporaryDirectory() as tmp:
@@ -153,8 +182,10 @@ def animation_bytes(
 
                 draw_scene(ax, merge_scenes(static, sc), camera, labels=False)
                 forces = [check_finite(f"frame {k} {n}", getattr(r, n)) for n in ("Fx", "Fy", "Mz")]
+                cap = sc.labels.get("/patch/labels/caption")
+                where = cap.text if cap is not None else f"s = {s:.4f} m"
                 fig.suptitle(
-                    f"{title}\ns̄ = s/2a = {s / a2:.3f}:  Fx = {float(forces[0]):.0f} N, "
+                    f"{title}\n{where}\nFx = {float(forces[0]):.0f} N, "
                     f"Fy = {float(forces[1]):.0f} N, Mz = {float(forces[2]):.2f} N m",
                     fontsize=9,
                 )

@@ -42,7 +42,8 @@ def draw_plot(ax: Any, pd: PlotData, highlight_first: bool = True) -> None:
         # a curve split into monotone branches draws each branch; label only the first one
         base = label.split(" [branch ")[0]
         shown = label if " [branch " not in label else (base if label.endswith("[branch 1]") else "_" + base)
-        ax.plot(x, y, "-", color=color, lw=lw, label=shown)
+        dashed = i < len(pd.styles) and pd.styles[i] == "dashed"  # e.g. the book's tyre beside a law
+        ax.plot(x, y, "--" if dashed else "-", color=color, lw=lw, label=shown)
         n_lines += 1
     ax.set_xlabel(axis_label(pd.x_label))
     ax.set_ylabel(axis_label(pd.y_label))

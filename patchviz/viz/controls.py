@@ -26,6 +26,7 @@ from typing import Any
 from ..core.params import area_factor
 from ..scenario import _SLIP_GROUPS, Scenario, SolveOptions, slip_in_definition
 from .scene import DisplayOptions
+from .viewplan import default_time_axis
 
 DEFINITION_LABELS = {
     "theoretical": "theoretical (σ, ϕ)",
@@ -508,7 +509,23 @@ def _build() -> tuple[Control, ...]:
         lambda st: st.display.surface_opacity, _set_display("surface_opacity", float), 1.0, 0.2, 1.0, 0.05,
         interactive=True,
     ))  # fmt: skip
+    # Transient tab (its timeline folder): the axis of the timeline and of the transient plots
+    ctl.append(Control(
+        "time_axis", "Timeline and plots against", "", "dropdown", "Transient", None, "display.time_axis",
+        lambda st: TIME_AXIS_LABELS[time_axis_of(st)],
+        _set_display("time_axis", lambda v: _from_label(TIME_AXIS_LABELS, v, "timeline axis")),
+        options=tuple(TIME_AXIS_LABELS.values()), initial=TIME_AXIS_LABELS["s_bar"],
+    ))  # fmt: skip
     return tuple(ctl)
+
+
+TIME_AXIS_LABELS = {"s_bar": "s̄ = s/2a (-)", "s": "distance s (m)", "t": "time t = s/Vr"}
+
+
+def time_axis_of(st: ExplorerState) -> str:
+    """The time axis the state shows: the one chosen, else the scenario's own (t for a
+    transient in time, else s̄; :func:`~patchviz.viz.viewplan.default_time_axis`)."""
+    return st.display.time_axis or default_time_axis(st.scenario)
 
 
 CONTROLS: tuple[Control, ...] = _build()
@@ -623,7 +640,8 @@ def law_controls() -> tuple[Control, ...]:
         lambda st: float(st.scenario.slip.rolling_speed),
         lambda st, v: _with_slip(st, {**_slip_table(st), "Vr": float(v)}),
         10.0, VR_RANGE[0], VR_RANGE[1], 0.5,
-        visible=lambda st: "velocity" in _law_name(st, "friction") or st.scenario.slip.Vr is not None,
+        visible=lambda st: "velocity" in _law_name(st, "friction") or st.scenario.slip.Vr is not None
+        or st.display.time_axis == "t",
         interactive=True,
     ))  # fmt: skip
     return tuple(out)
@@ -637,7 +655,7 @@ def all_controls() -> tuple[Control, ...]:
 # what the presenter mode keeps on screen: the slips, friction, load, theory, shape, surface
 PRESENTER_KEYS = frozenset({
     "presenter", "theory", "definition", "sigma_x", "sigma_y", "kappa_x", "alpha_deg", "phi", "phi_gamma",
-    "gamma_deg", "phi_psi", "mu", "mu_inf", "Fz", "shape", "quantity",
+    "gamma_deg", "phi_psi", "mu", "mu_inf", "Fz", "shape", "quantity", "time_axis",
 })  # fmt: skip
 PRESENTER_LINE_SCALE = 2.0  # lines on a projector
 

@@ -35,6 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..scenario import Scenario
 
 QUANTITIES = ("qt", "qx", "qy")
+TIME_AXES = ("s_bar", "s", "t")  # a transient's timeline: s̄ = s/2a (-), s (m), t = s/Vr (s)
 QUANTITY_TITLES = {"qt": "|qt|", "qx": "qx", "qy": "qy"}
 
 # geometry constants, as fractions of the half-length a
@@ -107,6 +108,9 @@ class DisplayOptions:
     highlight : edge kinds drawn three times thicker (a lesson's "look at" this edge).
     line_scale : every line (edges, bristles, vectors, outlines) this many times thicker (> 0;
         the presenter mode's projector lines).
+    time_axis : the axis of a transient's timeline and plots: "s_bar" (s̄ = s/2a), "s" (m) or
+        "t" (t = s/Vr); None: the scenario's own (t for a run in time, else s̄; see
+        :func:`patchviz.viz.viewplan.default_time_axis`). The patch scene does not depend on it.
     """
 
     quantity: str = "qt"
@@ -124,8 +128,13 @@ class DisplayOptions:
     surface_opacity: float = 0.9
     highlight: tuple[str, ...] = ()
     line_scale: float = 1.0
+    time_axis: str | None = None
 
     def __post_init__(self) -> None:
+        if self.time_axis is not None and self.time_axis not in TIME_AXES:
+            raise ValueError(
+                f"time_axis = {self.time_axis!r} is not valid; valid values: {', '.join(TIME_AXES)} or None"
+            )
         if not _is_pos_finite(self.line_scale) or float(self.line_scale) > 10.0:
             raise ValueError(f"line_scale = {self.line_scale!r} is out of range; valid range: (0, 10]")
         object.__setattr__(self, "line_scale", float(self.line_scale))

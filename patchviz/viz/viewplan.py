@@ -14,7 +14,8 @@ explorer shows for the same state.
 Steady plots (keys): ``friction_circle`` (Fig. 3.4), ``lateral_Fy``, ``lateral_Mz`` (Fig. 3.3),
 ``gough`` (Mz against Fy), ``longitudinal_Fx`` (Fig. 3.2), ``longitudinal_Mz`` (Figs. 5.3b, 5.4b)
 and, when spin is active or the tyre is thin, ``spin_Fy``, ``spin_Mz`` (Fig. 3.6). A transient
-adds ``transient_Fx``, ``transient_Fy``, ``transient_Mz`` against s̄ = s/2a for every model run.
+adds ``transient_Fx``, ``transient_Fy``, ``transient_Mz`` for every model run, against the plan's
+time axis (:class:`TimeAxis`): s̄ = s/2a, the distance s (m) or the time t = s/Vr (ms or s).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import sweeps
+from .. import api, sweeps
 from ..scenario import Scenario
 from ..sweeps import Curve, CurveFamily
 from .plots import (
@@ -40,6 +41,7 @@ from .plots import (
     reference_values,
     with_marker,
 )
+from .scene import TIME_AXES
 
 STEADY_KEYS = (
     "friction_circle", "lateral_Fy", "lateral_Mz", "longitudinal_Fx", "longitudinal_Mz", "gough",
@@ -108,6 +110,7 @@ class ViewPlan:
     run: Any = None
     s_bar: float | None = None
     baseline: bool = False  # laws beyond the book: the book's parabolic + Coulomb tyre dashed
+    time_axis: str = "s_bar"  # the transient plots' x axis (see TimeAxis)
 
     @property
     def tags(self) -> tuple[str, str]:
@@ -125,11 +128,17 @@ def _steady(scn: Scenario) -> Scenario:
     return scn if scn.transient is None else scn.replace(transient=None)
 
 
-def plan_view(scn: Scenario, result: Any, run: Any = None, s_bar: float | None = None) -> ViewPlan:
+def plan_view(
+    scn: Scenario, result: Any, run: Any = None, s_bar: float | None = None, time_axis: str | None = None
+) -> ViewPlan:
     """The view plan of ``scn`` at the operating point of ``result`` (its steady solution).
 
     With ``run`` (a :class:`~patchviz.api.TransientRun` of ``scn``) and ``s_bar`` the plan adds
-    the transient plots with their cursor at s̄ = s/2a."""
+    the transient plots with their cursor at s̄ = s/2a, against ``time_axis`` ("s_bar", "s" or
+    "t"; None: :func:`default_time_axis` of the run's scenario)."""
+    axis = "s_bar"
+    if run is not None:
+        axis = make_time_axis(run.scenario, time_axis).key
     s = scn.slip
     vals = s.values
     pdef = "theoretical" if s.definition == "theoretical" else "geometrical"
@@ -167,7 +176,7 @@ def plan_view(scn: Scenario, result: Any, run: Any = None, s_bar: float | None =
     return ViewPlan(
         scenario=_steady(scn), definition=pdef, lon=lon, lat=lat, lats=lats, lons=lons,
         forces=(Fx, Fy, Mz), spin=spin, spin_x=spin_x, phi_max=phi_max, exact=ex, plots=tuple(plots),
-        run=run, s_bar=s_bar, baseline=base,
+        run=run, s_bar=s_bar, baseline=base, time_axis=axis,
     )  # fmt: skip
 
 
@@ -331,31 +340,92 @@ def plot_data(
             keys = ", ".join(p.key for p in plan.plots if p.family == name)
             notes.append(f"plots {keys}: left out ({why})")
     if plan.run is not None:
-        out.update(transient_plot_data(plan.run, float(plan.s_bar or 0.0)))
+        out.update(transient_plot_data(plan.run, float(plan.s_bar or 0.0), plan.time_axis))
     return out
 
 
 # ---------------------------------------------------------------------------------------------
 # transients
-def transient_plot_data(run: Any, s_bar: float) -> dict[str, PlotData]:
-    """Fx, Fy and Mz against s̄ = s/2a for every model of ``run`` (a
-    :class:`~patchviz.api.TransientRun`), the series named after their models (Ch. 4, Ch. 6),
-    the cursor at ``s_bar`` on the first model (keys "transient_Fx", "transient_Fy",
-    "transient_Mz")."""
-    a2 = 2.0 * run.scenario.tyre.a
-    x = np.asarray(run.s, dtype=float) / a2
+TIME_AXIS_TITLES = {"s_bar": "s̄ = s/2a", "s": "s", "t": "t = s/Vr"}
+
+
+@dataclass(frozen=True)
+class TimeAxis:
+    """The axis of a transient's timeline and plots: the travelled distance s (m) shown as
+    ``value = per_metre · s``: s̄ = s/2a (-) as in the book (Ch. 4, Ch. 6), s itself (m), or the
+    time t = s/Vr at the rolling speed Vr (ms for a run shorter than 1 s, else s)."""
+
+    key: str  # "s_bar" | "s" | "t"
+    symbol: str  # "s̄" | "s" | "t"
+    unit: str  # "-" | "m" | "ms" | "s"
+    per_metre: float  # axis units per metre travelled (> 0)
+    a2: float  # 2a, m (the patch length of s̄)
+    Vr: float | None = None  # m/s, the rolling speed of t = s/Vr (None for s̄ and s)
+
+    @property
+    def label(self) -> str:
+        """The axis label with its unit: "s̄ = s/2a (-)", "s (m)", "t (ms)"."""
+        return "s̄ = s/2a (-)" if self.key == "s_bar" else f"{self.symbol} ({self.unit})"
+
+    def of_s(self, s: Any) -> Any:
+        """The axis value of the distance ``s`` (m; a float or an array)."""
+        return s * self.per_metre if isinstance(s, np.ndarray) else float(s) * self.per_metre
+
+    def of_s_bar(self, s_bar: float) -> float:
+        """The axis value of s̄ = s/2a."""
+        return float(s_bar) * self.a2 * self.per_metre
+
+    def to_s_bar(self, value: float) -> float:
+        """s̄ = s/2a of the axis value ``value``."""
+        return float(value) / (self.per_metre * self.a2)
+
+
+def default_time_axis(scn: Scenario) -> str:
+    """The time axis a scenario opens with: "t" when its transient carries the time (it gives
+    slip.Vr or an input program in time, :func:`patchviz.api.carries_time`), else "s_bar"."""
+    return "t" if api.carries_time(scn) else "s_bar"
+
+
+def make_time_axis(scn: Scenario, key: str | None = None) -> TimeAxis:
+    """The :class:`TimeAxis` ``key`` ("s_bar", "s", "t"; None: :func:`default_time_axis`) of the
+    transient scenario ``scn``; t = s/Vr takes Vr = ``scn.slip.rolling_speed``."""
+    key = default_time_axis(scn) if key is None else key
+    a2 = 2.0 * scn.tyre.a
+    if key == "s_bar":
+        return TimeAxis("s_bar", "s̄", "-", 1.0 / a2, a2)
+    if key == "s":
+        return TimeAxis("s", "s", "m", 1.0, a2)
+    if key == "t":
+        vr = float(scn.slip.rolling_speed)
+        distance = scn.transient.distance if scn.transient is not None else 0.0
+        ms = distance / vr < 1.0
+        return TimeAxis("t", "t", "ms" if ms else "s", (1e3 if ms else 1.0) / vr, a2, vr)
+    raise ValueError(f"time_axis = {key!r} is not valid; valid values: {', '.join(TIME_AXES)}")
+
+
+def transient_plot_data(run: Any, s_bar: float, time_axis: str | None = "s_bar") -> dict[str, PlotData]:
+    """Fx, Fy and Mz of every model of ``run`` (a :class:`~patchviz.api.TransientRun`) against
+    ``time_axis`` (s̄ = s/2a by default, as in the book; "s" in m; "t" = s/Vr; None: the run's
+    :func:`default_time_axis`), the series named after their models (Ch. 4, Ch. 6), the cursor
+    at ``s_bar`` on the first model (keys "transient_Fx", "transient_Fy", "transient_Mz")."""
+    ax = make_time_axis(run.scenario, time_axis)
+    x = ax.of_s(np.asarray(run.s, dtype=float))
+    xc = ax.of_s_bar(s_bar)
     models = list(run.models)
     first = run.models[models[0]]
+    at = f", Vr = {ax.Vr:g} m/s" if ax.Vr is not None else ""
     out = {}
     for k, unit in (("Fx", "N"), ("Fy", "N"), ("Mz", "N·m")):
-        curves = tuple(Curve("s_bar", k, x, np.asarray(v[k], dtype=float), {}) for v in run.models.values())
-        fam = CurveFamily(f"transient_{k}", f"{k} ({unit}) against s̄ = s/2a", "", curves)
-        pd = make_plot_data(fam, marker=(s_bar, float(np.interp(s_bar, x, first[k]))))
+        curves = tuple(Curve(ax.key, k, x, np.asarray(v[k], dtype=float), {}) for v in run.models.values())
+        fam = CurveFamily(
+            f"transient_{k}", f"{k} ({unit}) against {TIME_AXIS_TITLES[ax.key]}{at}", "", curves
+        )
+        pd = make_plot_data(fam, marker=(xc, float(np.interp(xc, x, first[k]))))
         labels = list(pd.labels)
         for i, m in enumerate(models):
             if i < len(labels) and i != pd.marker_series_index:
                 labels[i] = MODEL_LABELS.get(m, m)
         if pd.marker_series_index is not None:
-            labels[pd.marker_series_index] = "current s̄"
-        out[f"transient_{k}"] = replace(pd, labels=tuple(labels), x_label="s̄ = s/2a (-)")
+            labels[pd.marker_series_index] = f"current {ax.symbol}"
+        out[f"transient_{k}"] = replace(pd, labels=tuple(labels), x_label=ax.label)
     return out
