@@ -63,7 +63,28 @@ def test_index_sets_book_numbers_beside_computed_values(rendered):
     sec = text.split("## Fig. 3.1")[1].split("## Fig.")[0]
     assert re.search(r"\| Ft/μFz at σ = 0\.07 \| ≈ 55 % \| 54\.94 \| % \| ✓ \|", sec)
     assert "*What to look at:*" in sec
-    assert "| ✗ |" not in text  # every printed number agrees
+    book_part, beyond_part = text.split("\n# Beyond the book\n")
+    assert (
+        "| ✗ |" not in book_part
+    )  # every printed number agrees (the grid changes the numerical ones beyond)
+    assert beyond_part.count("| quantity | the note | patchviz | unit | |") == 5
+
+
+def test_the_presets_beyond_the_book_are_rendered(rendered):
+    code, out = rendered
+    assert code == 0
+    from matplotlib import image
+
+    stems = sorted(p.stem for p in (ROOT / "presets").glob("beyond_*.toml"))
+    assert len(stems) == 5
+    text = (out / "index.md").read_text(encoding="utf-8")
+    for stem in stems:
+        png = out / f"{stem}.png"
+        img = image.imread(io.BytesIO(png.read_bytes()), format="png")
+        assert img.shape[:2] == (figures.HEIGHT, figures.WIDTH)
+        assert float(img[..., :3].std()) > 0.05, f"{stem} looks blank"
+        assert f"![{stem}]({stem}.png)" in text.split("\n# Beyond the book\n")[1]
+        assert f"Preset: `{stem}.toml`" in text
 
 
 @pytest.mark.parametrize("fig", sorted(BOOK, key=lambda f: tuple(int(x) for x in f.split("."))))
