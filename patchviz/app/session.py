@@ -80,10 +80,10 @@ _KEY_SCOPE_JS = (
     "var l=ls[i],el=document.getElementById(l.htmlFor),p=l.parentElement;"
     "var box=el?(el.parentElement||el):(p&&p.parentElement&&p.parentElement.parentElement);if(!box)continue;"
     "var w=box.querySelectorAll('[role=slider],input,textarea');var tx=(l.textContent||'').trim();"
-    "for(var j=0;j<w.length;j++){if(!w[j].getAttribute('aria-label'))w[j].setAttribute('aria-label',tx);"
+    "for(var j=0;j<w.length;j++){if(w[j].getAttribute('aria-label')!==tx)w[j].setAttribute('aria-label',tx);"
     "if(!el&&j===0){if(w[j].id)l.htmlFor=w[j].id;else w[j].id=l.htmlFor;}}}};"
     "new MutationObserver(function(){clearTimeout(window.__pvT);window.__pvT=setTimeout(pvLab,150);})"
-    ".observe(document.body,{childList:true,subtree:true});pvLab();}"
+    ".observe(document.body,{childList:true,subtree:true,characterData:true});pvLab();}"
 )
 # the presenter mode: every text of the panels larger (Mantine sizes in rem follow the root font)
 PRESENTER_CSS = "<style>html{font-size:18px}</style>"
