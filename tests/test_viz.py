@@ -609,7 +609,8 @@ def test_uplot_kwargs_structure():
     c1 = Curve("sigma_y", "Fy", np.array([-0.1, 0.0, 0.1]), np.array([-1.0, 0.0, 1.0]), {"sigma_x": 0.0})
     pd = make_plot_data(_family(c1), marker=(0.05, 0.5))
     kw = uplot_kwargs(pd)
-    assert set(kw) == {"data", "series", "scales", "axes", "title", "legend", "aspect"}
+    assert set(kw) == {"data", "series", "scales", "axes", "title", "legend", "aspect", "padding"}
+    assert kw["padding"][0] >= 8  # room above the top tick label (uPlot centres it on the tick)
     assert isinstance(kw["data"], tuple) and len(kw["data"]) == len(kw["series"]) == 3
     assert all(isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1 for a in kw["data"])
     assert kw["series"][0] == {"label": "σy (-)"}

@@ -722,6 +722,7 @@ def write_uplot(handle: Any, pd: PlotData, sigs: dict[str, Any], key: str, highl
         handle.series = tuple(series)
         handle.axes = tuple(kw["axes"])
         handle.title = kw["title"]
+        handle.padding = tuple(kw["padding"])
     set_prop_fast(handle, "data", tuple(np.asarray(a, dtype=np.float64) for a in kw["data"]))
     scales = repr(kw["scales"])
     if last is None or last[1] != scales:

@@ -38,6 +38,11 @@ PAD_FRACTION = 0.05
 # the legend of a live plot: the series and their swatches, no values under the cursor (a
 # legend of "--" per series says nothing)
 LEGEND = {"show": True, "live": False}
+# padding of a live plot around its axes, px (top, right, bottom, left). uPlot centres each y
+# tick label on its tick; with viser's default top padding of 0 a tick at the top of the range
+# has the upper half of its label cut off under the title. 12 px is more than half a label
+# (12 px text at 1 rem, about 14 px in presenter mode); the right 24 px keep the last x label.
+PLOT_PADDING = (12, 24, 0, 0)
 
 
 @dataclass(frozen=True)
@@ -289,7 +294,7 @@ def with_marker(base: PlotData, marker: tuple[float, float] | None) -> PlotData:
 def uplot_kwargs(pd: PlotData) -> dict:
     """Keyword arguments for viser's ``gui.add_uplot(**kw)``: data (tuple of float64 1-D
     arrays, x first), series, scales (explicit ranges: the data hold NaN), axes, title, legend,
-    aspect. Plain Python containers only."""
+    aspect, padding (:data:`PLOT_PADDING`). Plain Python containers only."""
     series: list[dict] = [{"label": pd.x_label}]
     for i, (lab, col) in enumerate(zip(pd.labels, pd.colors)):
         if i == pd.marker_series_index:
@@ -325,6 +330,7 @@ def uplot_kwargs(pd: PlotData) -> dict:
         "title": pd.title,
         "legend": dict(LEGEND),
         "aspect": 1.3,
+        "padding": list(PLOT_PADDING),
     }
 
 
