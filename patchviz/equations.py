@@ -10,18 +10,37 @@ the exact theory has no thin variant) to the images that apply, e.g. the
 translational closed form on the ellipse → translational.png, translational_ellipse.png,
 critical.png, pressure.png, stiffness_ellipse.png, friction.png, trail.png.
 
-Pure standard library: no viser, no image decoding.
+The explorer shows them with :func:`equations_html`: in the panel each image is scaled to the
+panel's width (never beyond its own size), and "Enlarge" shows them at their own size, where the
+text is as high as it was rendered (:data:`FONT_PX`).
+
+Pure standard library: no viser, no image decoding (the size is read from the PNG header).
 """
 
 from __future__ import annotations
 
+import base64
+import html
 import json
+import struct
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-__all__ = ["equations_dir", "equation_index", "equation_images", "images_for_result", "MODELS", "SHAPES"]
+__all__ = [
+    "equations_dir",
+    "equation_index",
+    "equation_images",
+    "equations_html",
+    "images_for_result",
+    "png_size",
+    "FONT_PX",
+    "MODELS",
+    "SHAPES",
+]
+
+FONT_PX = 22.0  # px: the font size the images are rendered with (docs/render_equations.py)
 
 MODELS = (
     "vanishing_sliding",
@@ -102,3 +121,42 @@ def images_for_result(result: Any) -> list[Path]:
     """:func:`equation_images` for a :class:`~patchviz.core.result.SteadyResult`."""
     p = result.params
     return equation_images(result.model, p.shape, bool(p.thin))
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """(width, height) in px of the PNG at ``path``, from its IHDR chunk (PNG spec, Sect. 11.2.2)."""
+    with open(path, "rb") as fh:
+        head = fh.read(24)
+    if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        raise ValueError(f"{path} is not a PNG file")
+    w, h = struct.unpack(">II", head[16:24])
+    return int(w), int(h)
+
+
+@lru_cache(maxsize=64)
+def _data_url(path: Path) -> tuple[str, int, int]:
+    w, h = png_size(path)
+    return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii"), w, h
+
+
+def equations_html(paths: list[Path], *, full_size: bool = False) -> str:
+    """The equation images ``paths`` as HTML ``<img>`` elements with embedded data (one block
+    each, the image's title from the index as alt text and tooltip, ``data-natural-width`` its
+    width in px).
+
+    ``full_size=False`` (the panel): each image as wide as its container but never wider than
+    its own width, so the text is ``FONT_PX`` × shown width / image width high.
+    ``full_size=True`` (the enlarged view): each image at its own size, the text ``FONT_PX``
+    high; only a container narrower than the image scales it down."""
+    images = _load_index().get("images", {})
+    out = []
+    for path in paths:
+        url, w, h = _data_url(Path(path))
+        title = html.escape(str(images.get(Path(path).name, {}).get("title", Path(path).stem)), quote=True)
+        size = f"width:{w}px;max-width:100%" if full_size else f"width:100%;max-width:{w}px"
+        out.append(
+            f'<img src="{url}" alt="{title}" title="{title}" data-eq="{html.escape(Path(path).stem)}" '
+            f'data-natural-width="{w}" width="{w}" height="{h}" '
+            f'style="display:block;{size};height:auto;margin:6px auto">'
+        )
+    return "".join(out)

@@ -92,7 +92,8 @@ def test_fig_5_2_preset_domains_overlay_equations_and_saving(app, tmp_path):
                   "/patch/camber_centre", "/patch/labels/domains/P2", "/patch/wheel/rim"):  # fmt: skip
             assert n in names, n
         assert c.gui_value(control(c, "ϕγ camber spin (1/m)").uuid) == pytest.approx(3.0)
-        assert any("![exact_closed_form]" in m and "(5.16)" in m for m in c.markdown_texts())
+        htmls = [g.props.get("content", "") for g in c.find_gui(lambda g: g.type == "GuiHtmlMessage")]
+        assert any('data-eq="exact_closed_form"' in m and "(5.16)" in m for m in htmls)
         # classic (dashed) against exact curves on the friction circle and the Mz-σx plot
         plots = {str(p.props.get("title", "")): p for p in c.uplots()}
         fc = next(p for t, p in plots.items() if t.startswith("Friction circle"))

@@ -27,17 +27,6 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 NO_LESSON = "(no lesson)"
-# camera framings of the look-at hints, in multiples of the half-length a: (position, look at)
-# in the scene's axes (X = book x forward, Y = −book y, Z up)
-CAMERAS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
-    "patch": ((-1.3, -3.6, 2.9), (0.0, 0.0, 0.45)),
-    "top": ((0.0, -0.05, 4.6), (0.0, 0.0, 0.0)),
-    "side": ((0.0, -4.8, 0.9), (0.0, 0.0, 0.25)),
-    "front": ((4.8, -0.4, 1.0), (0.0, 0.0, 0.25)),
-    "leading_edge": ((2.6, -2.0, 1.6), (0.8, 0.0, 0.2)),
-    "trailing_edge": ((-2.6, -2.0, 1.6), (-0.8, 0.0, 0.2)),
-    "wheel": ((-2.2, -5.2, 3.8), (0.0, 0.0, 1.0)),
-}
 # regions of the hints -> the display option that shows them
 REGION_SHOWS = {
     "domain_P1": "show_domains", "domain_P2": "show_domains", "domain_P3": "show_domains",
@@ -120,13 +109,11 @@ class LessonPanel:
         self.text.content = self._step_md(step)
 
     def _frame(self, camera: str | None) -> None:
-        if camera is None:
-            return
-        pos, at = CAMERAS.get(camera, CAMERAS["patch"])
-        a = self.session.scenario.tyre.a
-        cam = self.session.client.camera
-        cam.position = tuple(a * c for c in pos)
-        cam.look_at = tuple(a * c for c in at)
+        """Frame the step's view (one of :data:`patchviz.lessons.CAMERA_VIEWS`, checked when the
+        lesson was read): the camera is fitted to the patch and its labels with the step's first
+        frame."""
+        if camera is not None:
+            self.session.frame_view(camera)
 
     def _update_buttons(self) -> None:
         m = len(self.lesson) if self.lesson is not None else 0

@@ -33,7 +33,6 @@ import math
 import threading
 import time
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -41,7 +40,6 @@ import viser
 
 from .. import api
 from ..core import exact
-from ..equations import equation_images
 from ..export.scene_writer import SceneWriter
 from ..presets import PresetEntry, list_presets, load_preset, preset_titles, save_user_preset
 from ..scenario import Scenario
@@ -50,7 +48,9 @@ from ..viz.plots import LEGEND, PlotData, uplot_kwargs
 from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, camber_readout
 from ..viz.viewplan import DRAG, REST, STEADY_KEYS, SweepCache, plan_view, plot_data
 from .data_panel import DataPanel
+from .equations_panel import EquationsPanel
 from .export_panel import ExportPanel
+from .framing import CameraFramer
 from .gui import ControlWidgets
 from .lessons_panel import LessonPanel
 from .transient_panel import TransientPanel, TransientRequest
@@ -69,7 +69,7 @@ BUSY_GRID = (24, 8)  # the interactive grid while many clients wait for the rend
 PLOT_INTERVAL = 0.1  # s: plots refresh at most ~10 times a second while a slider moves
 BUSY_AFTER = 0.3  # s: a request not drawn by then shows "computing…" until its frame arrives
 BUSY_TEXT = "⏳ *computing the new state…*"
-EQUATION_DIR = Path(__file__).resolve().parents[1] / "static" / "equations"
+VIEW_PX = (1280 - MAIN_PANEL_WIDTH - PLOT_PANEL_WIDTH, 720)  # the 3-D view until the browser says
 _KEY_SCOPE_JS = (
     "if(!window.__pvKeys){window.__pvKeys=1;document.body.addEventListener('keydown',function(e){"
     "var t=e.target;if(e.key&&e.key.indexOf('Arrow')===0&&t&&t.closest&&"
@@ -195,7 +195,6 @@ class ClientSession:
         self.cache = SweepCache()
         self._last_plot_time = 0.0
         self._last_static_key: Any = None
-        self._last_equations: Any = None
         self._last_colorbar: Any = None
         self._last_legend: Any = None
         self._last_factors: Any = None
@@ -212,6 +211,7 @@ class ClientSession:
         self.last_run: Any = None
         self.last_rendered_serial = -1
         self._build_gui()
+        self.framer = CameraFramer(client, VIEW_PX)
         self._set_camera()
         self.worker = LatestValueWorker(
             self._render, name=f"patchviz-client-{client.client_id}", gate=getattr(app, "gate", None)
@@ -285,6 +285,7 @@ class ClientSession:
         self.transient.close()
         self.export.close()
         self.lessons.close()
+        self.equations.close()
         self.data.close()
         self.worker.stop()
         self.writer.clear()
@@ -301,9 +302,18 @@ class ClientSession:
         a = self.scenario.tyre.a
         # from the right of the tyre (book +y), a little behind and above: the direction of
         # motion x runs to the right of the screen; far enough to take in the wheel outline
-        # (drawn with radius min(Rr, 1.2 a), up to 2.4 a tall) above the patch
+        # (drawn with radius min(Rr, 1.2 a), up to 2.4 a tall) above the patch, until the next
+        # frame fits the camera to the patch and its labels
         self.client.camera.position = (-1.3 * a, -3.6 * a, 2.9 * a)
         self.client.camera.look_at = (0.0, 0.0, 0.45 * a)
+        self.frame_view("patch")
+
+    def frame_view(self, view: str) -> None:
+        """Fit the camera to the patch and its labels, looking from ``view`` (a name of
+        :data:`~patchviz.viz.scene.CAMERA_DIRECTIONS`), with the next frame drawn of the tab's
+        state (:func:`~patchviz.viz.scene.frame_scene`, in the 3-D view between the panels)."""
+        with self.lock:
+            self.framer.request(self._serial + 1, view)
 
     # ------------------------------------------------------------------ GUI
     def _build_gui(self) -> None:
@@ -369,7 +379,7 @@ class ClientSession:
             h["save"] = gui.add_button("Save preset", icon=viser.Icon.DEVICE_FLOPPY)
 
         with tabs.add_tab("Equations", viser.Icon.MATH):
-            self._equations = gui.add_markdown("", image_root=EQUATION_DIR)
+            self.equations = EquationsPanel(self, contextlib.nullcontext())
 
         h["preset"].on_update(self._on_preset)
         h["save"].on_click(self._on_save)
@@ -487,6 +497,7 @@ class ClientSession:
         if (not coarse) or (now - self._last_plot_time >= PLOT_INTERVAL * (1 + load)):
             plots = self._plot_data(req.scenario, result, coarse)
         self._write_frame(scn, req.display, scene, result, plots, now)
+        self.framer.apply(req.serial, scene, scn.tyre, req.display)
         if not coarse:  # a real tyre beside the brush tyre (the Data tab), at rest only
             self.data.render(req.scenario)
         self.last_result = result
@@ -508,7 +519,6 @@ class ClientSession:
                      plots: dict[str, PlotData] | None, now: float) -> None:  # fmt: skip
         static_key = (scn.tyre, display)
         static = build_static_scene(scn.tyre, display) if static_key != self._last_static_key else None
-        eq_key = (result.model, scn.tyre.shape, scn.tyre.thin)
         with self.client.atomic():
             if static is not None:
                 self.writer.write(static, prefix="/road")
@@ -522,9 +532,7 @@ class ClientSession:
             if plots is not None:
                 self._write_plots(plots)
                 self._last_plot_time = now
-            if eq_key != self._last_equations:
-                self._equations.content = self._equations_md(result)
-                self._last_equations = eq_key
+            self.equations.show(result)
         self.client.flush()
 
     def check_busy(self, now: float) -> None:
@@ -570,6 +578,7 @@ class ClientSession:
             steady = snap if run.full is None else api.solve(steady_scn, fields=False)
             plots = self._plot_data(req.scenario.replace(transient=None), steady, coarse, run, s_bar)
         self._write_frame(tscn, req.display, scene, snap, plots, now)
+        self.framer.apply(req.serial, scene, tscn.tyre, req.display)
         with self.client.atomic():
             panel.readout.content = panel.readout_md(run, s_bar)
         self.last_result = snap
@@ -680,21 +689,6 @@ class ClientSession:
             + _pairs(more, "0.82em")
             + f'<div style="font-size:0.8em;color:#555">route <b>{route}</b></div>{notes}'
         )
-
-    def _equations_md(self, r: Any) -> str:
-        p = r.params
-        model = r.model  # the exact theory's models have their own images
-        if getattr(r, "theory", "classic") != "exact" and r.method == "numerical":
-            model = "numerical"
-        try:
-            paths = equation_images(model, p.shape, p.thin)
-        except (ValueError, KeyError, OSError):
-            paths = []
-        eqs = ", ".join(f"({e})" for e in r.equations)
-        lines = [f"Route: **{r.method.replace('_', ' ')}** ({r.model}).", "", f"Equations used: {eqs}", ""]
-        for path in paths:
-            lines += [f"![{path.stem}]({path.name})", ""]
-        return "\n".join(lines)
 
 
 def _pairs(rows: list[tuple[str, str]], size: str) -> str:

@@ -1172,6 +1172,215 @@ def build_static_scene(params: TyreParams, opts: DisplayOptions | None = None) -
     return SceneData(meshes, lines, labels, None, legend, info)
 
 
+# ---------------------------------------------------------------------- camera
+# The explorer's views, as directions from the look-at point towards the camera in the scene's
+# axes (X = book x forward, Y = −book y, Z up); :func:`fit_camera` finds the distance and the
+# look-at point. "patch": from the right of the tyre (book +y), a little behind and above, so
+# the direction of motion x runs to the right of the screen.
+CAMERA_DIRECTIONS: dict[str, tuple[float, float, float]] = {
+    "patch": (-1.3, -3.6, 2.45),
+    "top": (0.0, -0.05, 4.6),
+    "side": (0.0, -4.8, 0.65),
+    "front": (4.8, -0.4, 0.75),
+    "leading_edge": (1.8, -2.0, 1.4),
+    "trailing_edge": (-1.8, -2.0, 1.4),
+    "wheel": (-2.2, -5.2, 2.8),
+}
+CAMERA_FOV = math.radians(75.0)  # vertical field of view of viser's camera, rad
+CAMERA_MARGIN_PX = 10.0  # free border kept inside the 3-D view, px
+# viser's scene labels (screen-size mode): a 12 px em in a view 800 px tall, scaled with the
+# view's height; the text's top-left corner at the label's position; an em per 0.62 characters
+# of the label font (measured: "Ft = 2111 N (Fx = 0 N, Fy = 2111 N)", 34 characters, 192 px at
+# a 10.8 px em), plus a little padding
+LABEL_EM_PX = 12.0
+LABEL_EM_REFERENCE_HEIGHT = 800.0
+LABEL_CHAR_EM = 0.62
+LABEL_PAD_EM = 0.5
+LABEL_HEIGHT_EM = 1.5
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """A camera in scene coordinates (m): ``position``, ``look_at``; the view it was fitted to
+    (``width_px`` × ``height_px``, vertical field of view ``fov`` in rad); ``distance`` from the
+    camera to the look-at point (m)."""
+
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    fov: float
+    width_px: float
+    height_px: float
+    distance: float
+
+
+def label_size_px(text: str, view_height_px: float) -> tuple[float, float]:
+    """(width, height) in px of a scene label of ``text`` in a 3-D view ``view_height_px`` tall
+    (the label constants above)."""
+    em = LABEL_EM_PX * float(view_height_px) / LABEL_EM_REFERENCE_HEIGHT
+    return (len(text) * LABEL_CHAR_EM + LABEL_PAD_EM) * em, LABEL_HEIGHT_EM * em
+
+
+def _bbox_corners(pts: np.ndarray) -> np.ndarray:
+    p = np.asarray(pts, dtype=float).reshape(-1, 3)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
+# what a framing leaves out: the road plane (background), the axes triad and the scale bar with
+# their labels (they may be cut at the border), and the wheel schematic (drawn larger than the
+# patch; its label is kept)
+FRAMING_SKIPS = ("/road/plane", "/road/axes", "/road/scale", "/road/labels/", "/patch/wheel/")
+
+
+def framing_items(*scenes: SceneData) -> tuple[np.ndarray, list[LabelItem]]:
+    """What a view of ``scenes`` must show: the corners of the bounding box of every mesh and
+    line item (the patch's surfaces, edges, bristles, force, moment, domains, Cγ and the patch
+    outline) as (N, 3) scene points, and every label (force, moment, wheel, domains, Cγ), all
+    but the items of :data:`FRAMING_SKIPS`."""
+    pts, labels = [], []
+    for sc in scenes:
+        for name, item in [*sc.meshes.items(), *sc.lines.items()]:
+            if name.startswith(FRAMING_SKIPS):
+                continue
+            arr = item.vertices if isinstance(item, MeshItem) else item.points
+            if arr.size:
+                pts.append(_bbox_corners(arr))
+        labels += [lb for n, lb in sc.labels.items() if not n.startswith(FRAMING_SKIPS)]
+    points = np.concatenate(pts) if pts else np.zeros((0, 3))
+    return points, labels
+
+
+def _view_basis(view: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(v, r, u): unit vector towards the camera, screen right and screen up, for a Z-up scene."""
+    v = np.asarray(view, dtype=float)
+    n = float(np.linalg.norm(v))
+    if not (math.isfinite(n) and n > 0.0):
+        raise ValueError(f"view = {tuple(view)!r} is not valid; valid: a finite, non-zero direction")
+    v = v / n
+    f = -v
+    r = np.cross(f, np.array([0.0, 0.0, 1.0]))
+    if float(np.linalg.norm(r)) < 1e-6:  # straight down: x forward is screen up
+        r = np.array([0.0, -1.0, 0.0])
+    r = r / np.linalg.norm(r)
+    u = np.cross(r, f)
+    return v, r, u
+
+
+def fit_camera(
+    points: np.ndarray,
+    labels: list[LabelItem] | tuple[LabelItem, ...],
+    view: tuple[float, float, float],
+    width_px: float,
+    height_px: float,
+    fov: float = CAMERA_FOV,
+    margin_px: float = CAMERA_MARGIN_PX,
+) -> CameraFrame:
+    """The nearest camera looking along ``−view`` (a direction towards the camera, scene axes)
+    that shows every point of ``points`` (N, 3, m) and every label whole (its text box, of
+    :func:`label_size_px`, to the right of and below its position) inside a 3-D view of
+    ``width_px`` × ``height_px`` px with a vertical field of view ``fov`` (rad), ``margin_px``
+    from its borders. The look-at point is moved in the screen plane to centre what is shown.
+
+    Pinhole projection: a point at depth z (m along the view) and screen offsets (x, y) (m)
+    from the look-at point is drawn at x / (z tan(fov/2) W/H), y / (z tan(fov/2)) of the
+    half-width and half-height. For a distance D every point bounds the screen-plane shift of
+    the look-at point to an interval; the smallest D whose intervals overlap (they widen with
+    D) is found by bisection. A label too long for the view is fitted by its position only.
+    """
+    W, H = float(width_px), float(height_px)
+    for name, v in (("width_px", W), ("height_px", H)):
+        if not (math.isfinite(v) and 16.0 <= v <= 16384.0):
+            raise ValueError(f"{name} = {v!r} is out of range; valid range: [16, 16384] px")
+    if not (math.isfinite(fov) and 0.05 < fov < 3.0):
+        raise ValueError(f"fov = {fov!r} is out of range; valid range: (0.05, 3) rad")
+    if not (math.isfinite(margin_px) and 0.0 <= margin_px < 0.25 * min(W, H)):
+        raise ValueError(f"margin_px = {margin_px!r} is out of range; valid range: [0, {0.25 * min(W, H):g})")
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    anchors = np.array([lb.position for lb in labels], dtype=float).reshape(-1, 3)
+    sizes = np.array([label_size_px(lb.text, H) for lb in labels], dtype=float).reshape(-1, 2)
+    too_wide = (sizes[:, 0] + 2 * margin_px >= W) | (sizes[:, 1] + 2 * margin_px >= H)
+    sizes[too_wide] = 0.0
+    allp = np.concatenate([pts, anchors])
+    if allp.shape[0] == 0:
+        raise ValueError("fit_camera needs at least one point or label")
+    _finite("camera framing points", allp)
+    # NDC bounds per point: x in [xlo, xhi], y (up) in [ylo, yhi]
+    m = margin_px
+    n_p = pts.shape[0]
+    w = np.concatenate([np.zeros(n_p), sizes[:, 0]])
+    h = np.concatenate([np.zeros(n_p), sizes[:, 1]])
+    xlo, xhi = 2 * m / W - 1.0, 1.0 - 2 * (m + w) / W
+    ylo, yhi = -1.0 + 2 * (m + h) / H, 1.0 - 2 * m / H
+    v, r, u = _view_basis(np.asarray(view, dtype=float))
+    centre = 0.5 * (allp.min(axis=0) + allp.max(axis=0))
+    rel = allp - centre
+    x, y, depth = rel @ r, rel @ u, -(rel @ v)  # depth: along the view, from the centre
+    ty_half = math.tan(0.5 * fov)
+    tx_half = ty_half * W / H
+    extent = float(np.max(np.linalg.norm(rel, axis=1))) or 1.0
+
+    def shifts(D: float) -> tuple[float, float] | None:
+        z = D + depth
+        if np.any(z <= 1e-3 * extent):
+            return None
+        sx_lo = np.max(x - xhi * z * tx_half)
+        sx_hi = np.min(x - xlo * z * tx_half)
+        sy_lo = np.max(y - yhi * z * ty_half)
+        sy_hi = np.min(y - ylo * z * ty_half)
+        if sx_lo > sx_hi or sy_lo > sy_hi:
+            return None
+        return 0.5 * (sx_lo + sx_hi), 0.5 * (sy_lo + sy_hi)
+
+    lo, hi = 0.0, 2.0 * extent
+    while shifts(hi) is None:
+        lo, hi = hi, 2.0 * hi
+        if hi > 1e6 * extent:  # pragma: no cover - every bound widens with D
+            raise ValueError("fit_camera found no distance that shows every point")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if shifts(mid) is None:
+            lo = mid
+        else:
+            hi = mid
+    sx, sy = shifts(hi)  # type: ignore[misc]
+    target = centre + sx * r + sy * u
+    pos = target + hi * v
+    return CameraFrame(
+        tuple(float(c) for c in pos), tuple(float(c) for c in target), float(fov), W, H, float(hi)
+    )
+
+
+def project_px(frame: CameraFrame, points: np.ndarray) -> np.ndarray:
+    """Pixel coordinates (N, 2), x right and y down from the top-left corner of the view, of scene
+    points (N, 3) seen by ``frame`` (the projection of :func:`fit_camera`)."""
+    pos, at = np.asarray(frame.position), np.asarray(frame.look_at)
+    v, r, u = _view_basis(pos - at)
+    rel = np.asarray(points, dtype=float).reshape(-1, 3) - pos
+    z = -(rel @ v)
+    ty_half = math.tan(0.5 * frame.fov)
+    tx_half = ty_half * frame.width_px / frame.height_px
+    ndc_x = (rel @ r) / (z * tx_half)
+    ndc_y = (rel @ u) / (z * ty_half)
+    return np.column_stack([(ndc_x + 1.0) * 0.5 * frame.width_px, (1.0 - ndc_y) * 0.5 * frame.height_px])
+
+
+def frame_scene(
+    view: str | tuple[float, float, float],
+    width_px: float,
+    height_px: float,
+    *scenes: SceneData,
+    fov: float = CAMERA_FOV,
+) -> CameraFrame:
+    """:func:`fit_camera` of :func:`framing_items` of ``scenes`` for a view of :data:`CAMERA_DIRECTIONS`
+    (or a direction towards the camera)."""
+    if isinstance(view, str):
+        if view not in CAMERA_DIRECTIONS:
+            raise ValueError(f"view = {view!r} is not valid; valid values: {', '.join(CAMERA_DIRECTIONS)}")
+        view = CAMERA_DIRECTIONS[view]
+    points, labels = framing_items(*scenes)
+    return fit_camera(points, labels, view, width_px, height_px, fov=fov)
+
+
 # ---------------------------------------------------------------------- export
 def scene_to_trimesh(scene: SceneData) -> trimesh.Scene:
     """A :class:`trimesh.Scene` of ``scene`` (for the GLB export), node and geometry names equal
