@@ -8,7 +8,10 @@ on stderr.
 ``patchviz serve [--host 127.0.0.1] [--port 8080] [--preset SCENARIO] [--processes auto|N]``
 starts the browser explorer (:mod:`patchviz.explorer`; with N > 1 processes behind one address,
 :mod:`patchviz.app.pool`); ``patchviz`` without a command is ``patchviz serve`` and takes every
-``serve`` option (``patchviz --port 8123`` is ``patchviz serve --port 8123``).
+``serve`` option (``patchviz --port 8123`` is ``patchviz serve --port 8123``). With a ``--host``
+that exposes it (or ``--lecturer``) it prints the students' and the lecturer's addresses (a secret
+token that leads every student tab that follows); ``--join-code CODE`` makes the page open only
+with the class's code (:mod:`patchviz.app.follow`).
 
 ``patchviz export SCENARIO --out DIR [--formats png,svg,glb,csv,json,toml,html] [--zip]`` writes
 what the explorer's export control writes, without a browser (the 3D view drawn with
@@ -29,6 +32,7 @@ import argparse
 import importlib
 import json
 import math
+import os
 import sys
 import textwrap
 from collections.abc import Sequence
@@ -76,6 +80,15 @@ def _processes(text: str) -> int | str:
             f"--processes {n} is out of range; valid range: auto or 1..{MAX_PROCESSES}"
         )
     return n
+
+
+def _join_code(text: str) -> str:
+    from .app.follow import check_join_code
+
+    try:
+        return check_join_code(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace("join_code = ", "--join-code ")) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -135,7 +148,21 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="every tab starts in the presenter mode (a projector: larger text and lines, fewer controls)",
     )
+    s.add_argument(
+        "--join-code",
+        type=_join_code,
+        metavar="CODE",
+        help="a class's code: the page opens only from the students' address with ?code=CODE (or "
+        "the lecturer's); any other request gets a short page saying so",
+    )
+    s.add_argument(
+        "--lecturer",
+        action="store_true",
+        help="print a lecturer's address (with a secret token; it leads every student tab that "
+        "follows) also on loopback; with a --host that exposes the explorer it is always printed",
+    )
     s.add_argument("--shared-port", action="store_true", help=argparse.SUPPRESS)  # a pool's process
+    s.add_argument("--class-env", action="store_true", help=argparse.SUPPRESS)  # a pool's process
     s.set_defaults(func=_cmd_serve)
 
     e = sub.add_parser(
@@ -451,19 +478,35 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     if data is not None:
         child += ("--data", args.data) + (("--convention", args.convention) if args.convention else ())
     try:
+        from .app.follow import ENV_RELAY, ClassAccess, new_token
         from .app.pool import auto_processes, serve_pool
+        from .app.server import exposure_warning
 
+        extra: dict[str, Any] = {"shared_port": True} if getattr(args, "shared_port", False) else {}
+        if getattr(args, "class_env", False):  # a pool's process: the pool's lecturer, code and relay
+            access = ClassAccess.from_env()
+            extra.update(relay=os.environ.get(ENV_RELAY) or None, print_class=False)
+        else:  # a class: a lecturer when the explorer is exposed (or asked for), the join code
+            lead = getattr(args, "lecturer", False) or exposure_warning(args.host) is not None
+            access = ClassAccess(new_token() if lead else None, getattr(args, "join_code", None))
         n = auto_processes(args.host) if args.processes == "auto" else int(args.processes)
         if n > 1:
             front = getattr(args, "front", "auto")
             return serve_pool(
-                args.preset, host=args.host, port=args.port, processes=n, front=front, child_args=child
+                args.preset,
+                host=args.host,
+                port=args.port,
+                processes=n,
+                front=front,
+                child_args=child,
+                access=access,
             )
-        extra: dict[str, Any] = {"shared_port": True} if getattr(args, "shared_port", False) else {}
         if data is not None:
             extra["data"] = data
         if getattr(args, "presenter", False):
             extra["presenter"] = True
+        if access.active:
+            extra["access"] = access
         return int(_explorer().serve(scn, host=args.host, port=args.port, **extra) or 0)
     except OSError as e:  # e.g. the address is not available
         return _fail(f"cannot serve on {args.host}:{args.port}: {e}")

@@ -16,6 +16,10 @@ process, as isolated as on a single process:
   fewest open connections (in turn among equals); a process that has died is skipped. One
   more hop per message, which costs latency when the cores are saturated.
 
+A class (:mod:`patchviz.app.follow`): the lecturer's token and the join code go to every
+process in its environment, each process checks them itself, and the pool runs the follow
+relay that passes the lecturer's state from the lecturer's process to the others.
+
 ``patchviz serve`` picks the count itself by default (``--processes auto``): one process when
 it listens on loopback only (one user), one per core up to :data:`AUTO_MAX` when it is exposed
 to a network (a class).
@@ -132,7 +136,9 @@ class ServerPool:
         timeout: float = 120.0,
         front: str = "auto",
         child_args: tuple[str, ...] = (),
+        access: Any = None,
     ) -> None:
+        from .follow import ENV_CODE, ENV_RELAY, ENV_TOKEN, ClassAccess, Relay
         from .server import SHARED_PORT_SUPPORTED
 
         ok = isinstance(processes, int) and not isinstance(processes, bool)
@@ -157,8 +163,19 @@ class ServerPool:
         self._server: asyncio.base_events.Server | None = None
         self._thread: threading.Thread | None = None
         self._reserved: socket.socket | None = None
+        self.access = access if access is not None else ClassAccess()
+        self.relay: Relay | None = None
         env = dict(os.environ, PYTHONUNBUFFERED="1")
+        for key in (ENV_TOKEN, ENV_CODE, ENV_RELAY):  # only this pool's class reaches its processes
+            env.pop(key, None)
+        class_args: tuple[str, ...] = ()
         try:
+            if self.access.active:  # the class's lecturer and code go to every process
+                env.update(self.access.env())
+                class_args = ("--class-env",)
+                if self.access.lead_token is not None:  # the leads pass between the processes
+                    self.relay = Relay()
+                    env[ENV_RELAY] = self.relay.address
             if front == "shared":
                 self._reserved = _reserve_shared_port(host, port)
                 self.port = int(self._reserved.getsockname()[1])
@@ -168,7 +185,7 @@ class ServerPool:
                 else:
                     where = ["--host", CHILD_HOST, "--port", str(_free_port())]
                 cmd = [sys.executable, "-m", "patchviz", "serve", *where, "--processes", "1"]
-                cmd += ["--preset", preset, *child_args]
+                cmd += ["--preset", preset, *child_args, *class_args]
                 self.children.append(
                     subprocess.Popen(
                         cmd,
@@ -349,21 +366,35 @@ class ServerPool:
         if self._reserved is not None:
             self._reserved.close()
             self._reserved = None
+        if self.relay is not None:
+            self.relay.stop()
+            self.relay = None
 
 
 def serve_pool(
-    preset: str, host: str, port: int, processes: int, front: str = "auto", child_args: tuple[str, ...] = ()
+    preset: str,
+    host: str,
+    port: int,
+    processes: int,
+    front: str = "auto",
+    child_args: tuple[str, ...] = (),
+    access: Any = None,
 ) -> int:
-    """Run a :class:`ServerPool` until Ctrl-C; prints the address and the processes."""
-    from .server import address_line, exposure_warning
+    """Run a :class:`ServerPool` until Ctrl-C; prints the address, the class's addresses
+    (``access``, :class:`~patchviz.app.follow.ClassAccess`) and the processes."""
+    from .server import address_line, class_lines, exposure_warning
 
     def on_term(signum: int, frame: Any) -> None:  # `kill` stops the processes as Ctrl-C does
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, on_term)
-    pool = ServerPool(preset, host=host, port=port, processes=processes, front=front, child_args=child_args)
+    pool = ServerPool(
+        preset, host=host, port=port, processes=processes, front=front, child_args=child_args, access=access
+    )
     warning = exposure_warning(host)
     print(address_line(host, pool.port, f"{processes} processes; Ctrl-C to stop"), flush=True)
+    for line in class_lines(host, pool.port, pool.access):
+        print(line, flush=True)
     for i, (pid, p) in enumerate(zip(pool.pids(), pool.ports)):
         where = "the same port (shared)" if pool.front == "shared" else f"loopback port {p}"
         print(f"  process {i + 1}: pid {pid}, {where}", flush=True)

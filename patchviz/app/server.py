@@ -34,6 +34,15 @@ import viser
 import viser._messages as vmsg
 
 from ..scenario import MAX_FILE_BYTES, Scenario, default_scenario
+from .follow import (
+    CODE_PARAM,
+    LEAD_PARAM,
+    ClassAccess,
+    FollowHub,
+    FollowPanel,
+    connection_cookies,
+    process_request_gate,
+)
 from .session import ClientSession, warm_up
 from .worker import RenderGate
 
@@ -249,17 +258,23 @@ _SHARE_LOCK = threading.Lock()
 
 
 @contextlib.contextmanager
-def _listen_shared() -> Iterator[None]:
-    """While a viser server binds inside this block, its listening socket gets SO_REUSEPORT:
-    several explorer processes then listen on one address and the kernel (Linux) hands each
-    new connection to one of them. viser binds through ``websockets.asyncio.server.serve``,
-    whose extra keywords go to ``loop.create_server`` (``reuse_port``)."""
+def _serve_hooks(shared: bool = False, access: ClassAccess | None = None) -> Iterator[None]:
+    """While a viser server binds inside this block, viser's ``websockets.asyncio.server.serve``
+    call gets the explorer's hooks. ``shared``: the listening socket gets SO_REUSEPORT (the
+    extra keyword goes to ``loop.create_server``), so several explorer processes listen on one
+    address and the kernel (Linux) hands each new connection to one of them. ``access``: every
+    request (page, assets, websocket handshake) passes :meth:`ClassAccess.decide` before
+    viser's own ``process_request`` (the lecturer's and the join code's redirects and refusal
+    pages, :mod:`patchviz.app.follow`)."""
     import websockets.asyncio.server as ws_server
 
     original = ws_server.serve
 
     def serve(*args: Any, **kwargs: Any) -> Any:
-        kwargs.setdefault("reuse_port", True)
+        if shared:
+            kwargs.setdefault("reuse_port", True)
+        if access is not None and access.active:
+            kwargs["process_request"] = process_request_gate(access, kwargs.get("process_request"))
         return original(*args, **kwargs)
 
     with _SHARE_LOCK:
@@ -270,16 +285,38 @@ def _listen_shared() -> Iterator[None]:
             ws_server.serve = original  # type: ignore[misc]
 
 
+def _shown_host(host: str) -> str:
+    """The host of the printed addresses."""
+    if exposure_warning(host) is None:
+        return "localhost"
+    shown = "<this machine's address>" if host in ("", "0.0.0.0", "::") else host
+    if ":" in shown and not shown.startswith("["):
+        shown = f"[{shown}]"  # an IPv6 address in a URL
+    return shown
+
+
 def address_line(host: str, port: int, extra: str = "Ctrl-C to stop") -> str:
     """The line ``patchviz serve`` prints first: the address to open (``serve --processes N``
     reads the port of each of its processes from it, :data:`patchviz.app.pool.PORT_RE`)."""
-    if exposure_warning(host) is None:
-        shown = "localhost"
-    else:
-        shown = "<this machine's address>" if host in ("", "0.0.0.0", "::") else host
-        if ":" in shown and not shown.startswith("["):
-            shown = f"[{shown}]"  # an IPv6 address in a URL
-    return f"patchviz explorer: http://{shown}:{port}  ({extra})"
+    return f"patchviz explorer: http://{_shown_host(host)}:{port}  ({extra})"
+
+
+def class_lines(host: str, port: int, access: ClassAccess) -> list[str]:
+    """The lines ``patchviz serve`` prints after the address for a class: the students'
+    address (with the join code) and the lecturer's (with the token; opened on the machine
+    that runs the explorer, hence localhost when it listens on every interface)."""
+    if not access.active:
+        return []
+    shown = _shown_host(host)
+    code = f"?{CODE_PARAM}={access.join_code}" if access.join_code is not None else ""
+    lines = [f"  students open:  http://{shown}:{port}/{code}"]
+    if access.lead_token is not None:
+        lead_host = "localhost" if host in ("", "0.0.0.0", "::") else shown
+        lines.append(
+            f"  lecturer opens: http://{lead_host}:{port}/?{LEAD_PARAM}={access.lead_token}"
+            "  (keep it to yourself: it leads every student tab that follows)"
+        )
+    return lines
 
 
 class ExplorerServer:
@@ -301,6 +338,8 @@ class ExplorerServer:
         gate: RenderGate | None = None,
         data: Any = None,
         presenter: bool = False,
+        access: ClassAccess | None = None,
+        relay: str | None = None,
     ):
         if isinstance(max_clients, bool) or not isinstance(max_clients, int) or max_clients < 1:
             raise ValueError(f"max_clients = {max_clients!r} is out of range; valid range: integer >= 1")
@@ -318,7 +357,8 @@ class ExplorerServer:
         self.gate = gate if gate is not None else RenderGate()
         self.data = data  # a real tyre for every tab's Data tab (patchviz serve --data)
         self.presenter = bool(presenter)  # every tab starts in the presenter mode (--presenter)
-        with _listen_shared() if shared_port else contextlib.nullcontext():
+        self.access = access if access is not None else ClassAccess()
+        with _serve_hooks(shared_port, self.access):
             self.server = viser.ViserServer(host=host, port=port, label="patchviz", verbose=False)
         if shared_port and self.port != port:  # viser moved on to the next free port
             self.server.stop()
@@ -328,6 +368,9 @@ class ExplorerServer:
         self._lock = threading.Lock()
         self.sessions: dict[int, ClientSession] = {}
         self.guards: dict[int, InputGuard] = {}
+        # a class with a lecturer: the process's follow hub and each tab's follow panel
+        self.follow = FollowHub(relay) if self.access.lead_token is not None else None
+        self.follow_panels: dict[int, FollowPanel] = {}
         self.refused_full = 0
         self._disconnects = 0
         self._stop = threading.Event()
@@ -365,10 +408,21 @@ class ExplorerServer:
                 self.guards.pop(client.client_id, None)
             log.exception("could not open a session for client %s", client.client_id)
             return
+        panel = None
+        if self.follow is not None:
+            lecturer = self.access.is_lecturer(connection_cookies(self.server, client.client_id))
+            try:
+                panel = FollowPanel(session, self.follow, lead=lecturer)
+            except Exception:
+                log.exception("could not add the follow panel of client %s", client.client_id)
         with self._lock:
             if client.client_id in self.guards:  # not disconnected meanwhile
                 self.sessions[client.client_id] = session
-                session = None
+                if panel is not None:
+                    self.follow_panels[client.client_id] = panel
+                session = panel = None
+        if panel is not None:
+            panel.close()
         if session is not None:  # the client left while its session was built
             session.close()
 
@@ -376,6 +430,9 @@ class ExplorerServer:
         with self._lock:
             session = self.sessions.get(client.client_id)
             self.guards.pop(client.client_id, None)
+            panel = self.follow_panels.pop(client.client_id, None)
+        if panel is not None:
+            panel.close()
         if session is not None:
             session.close()  # stop its worker and drop its handles before forgetting it
         with self._lock:
@@ -404,6 +461,9 @@ class ExplorerServer:
             sessions = list(self.sessions.values())
             self.sessions.clear()
             self.guards.clear()
+            self.follow_panels.clear()
+        if self.follow is not None:
+            self.follow.close()
         for s in sessions:
             s.close()
         self.server.stop()
@@ -417,9 +477,15 @@ def serve(
     shared_port: bool = False,
     data: Any = None,
     presenter: bool = False,
+    access: ClassAccess | None = None,
+    relay: str | None = None,
+    print_class: bool = True,
 ) -> int:
     """Run the explorer until Ctrl-C; prints the URL. Returns the exit status. ``data``: a real
-    tyre (:class:`~patchviz.tyres.sources.TyreData`) every tab's Data tab starts with."""
+    tyre (:class:`~patchviz.tyres.sources.TyreData`) every tab's Data tab starts with.
+    ``access``: the lecturer's token and the join code of a class (:mod:`patchviz.app.follow`;
+    with ``print_class`` the students' and the lecturer's addresses are printed); ``relay``:
+    the address of a pool's follow relay."""
     app = ExplorerServer(
         scenario,
         host=host,
@@ -428,9 +494,14 @@ def serve(
         shared_port=shared_port,
         data=data,
         presenter=presenter,
+        access=access,
+        relay=relay,
     )
     warning = exposure_warning(host)
     print(address_line(host, app.port), flush=True)
+    if print_class:
+        for line in class_lines(host, app.port, app.access):
+            print(line, flush=True)
     if warning is not None:
         print(warning, file=sys.stderr, flush=True)
     try:

@@ -32,6 +32,7 @@ import logging
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -190,6 +191,9 @@ class ClientSession:
         self._pending_since: float | None = None  # when the oldest request not yet drawn came
         self._busy_shown = False
         self._closed = False
+        # called as on_submit(session, interactive) after every state handed to the worker
+        # (the follow panel: a lecturer's tab publishes it, a student's own input stops following)
+        self.on_submit: Callable[[ClientSession, bool], None] | None = None
         # the render worker's own (see the module docstring)
         self.writer = SceneWriter(client.scene)
         self.cache = SweepCache()
@@ -277,6 +281,9 @@ class ClientSession:
                 tr = TransientRequest(False, None, 0.0)
             req = Request(self.state, self._serial, tr)
         self.worker.submit(req, interactive=interactive)
+        hook = self.on_submit
+        if hook is not None:
+            hook(self, interactive)
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:

@@ -387,11 +387,13 @@ class ViserTestClient:
         keep_payloads: bool = True,
         version: str | None = None,
         poll: float = 0.005,
+        headers: dict[str, str] | None = None,
     ) -> None:
         """Connect to ws://host:port and (by default) send the first camera message, which makes the
         server run on_client_connect, then wait for the end of the server's replay backlog
         (ReplayDoneMessage). ``keep_payloads=False`` keeps only types and times in the message log
-        (for long benchmarks); ``version`` overrides the subprotocol version (to test rejection)."""
+        (for long benchmarks); ``version`` overrides the subprotocol version (to test rejection);
+        ``headers`` go with the websocket handshake (e.g. a ``Cookie``, as a browser sends it)."""
         self.host = host
         self.port = int(port)
         self.poll = float(poll)
@@ -431,6 +433,7 @@ class ViserTestClient:
             subprotocols=[self.subprotocol],  # type: ignore[list-item]
             max_size=None,
             compression=None,
+            additional_headers=headers,
             open_timeout=timeout,
             close_timeout=timeout,
         )
