@@ -58,7 +58,7 @@ from typing import TYPE_CHECKING, Any
 from urllib.parse import parse_qs, urlsplit
 
 from ..lessons import list_lessons
-from ..scenario import scenario_from_dict
+from ..scenario import dumps_scenario, scenario_from_dict
 from ..viz.controls import ExplorerState
 from ..viz.scene import DisplayOptions
 
@@ -282,7 +282,7 @@ class Lead:
         st = self.state
         d = {
             "v": WIRE_VERSION,
-            "scenario": st.scenario.to_dict(),
+            "scenario": json.loads(dumps_scenario(st.scenario, "json")),  # inf as "inf"
             "display": {f.name: getattr(st.display, f.name) for f in dataclasses.fields(DisplayOptions)},
             **{k: getattr(st, k) for k in _STATE_FIELDS},
             "lesson": self.lesson,
@@ -328,6 +328,8 @@ class Lead:
             s_bar = None if s_bar is None else _finite("s_bar", s_bar)
         except (KeyError, TypeError) as exc:
             raise ValueError(f"lead is incomplete: {exc!r}") from None
+        except ValueError as exc:
+            raise ValueError(f"lead is not valid: {exc}") from None
         return cls(state, lesson, step, steps, s_bar, bool(d.get("interactive", False)))
 
 
