@@ -1,7 +1,7 @@
 """A lecturer who leads (patchviz.app.follow): who may open the page and who leads, the lead on
 the wire, the relay between processes, and following in one explorer process with headless
 clients (the lecturer's tab, students who follow, explore and rejoin, a student who tries to
-lead). The 30 followers through two processes are in test_follow_pool.py."""
+lead), and 30 followers of a lecturer through two processes."""
 
 from __future__ import annotations
 
@@ -378,3 +378,140 @@ def test_a_server_without_a_class_has_no_follow_panel(tmp_path, monkeypatch):
         c.close()
     finally:
         app.stop()
+
+
+# ------------------------------------------------------------------------------ 30 followers, 2 processes
+FOLLOWERS = 30
+
+
+class _Follower:
+    """A headless student tab that notes when its readout first shows ``target``."""
+
+    def __init__(self, port: int, cookie: str) -> None:
+        self.target: tuple[str, str] | None = None
+        self.hit: float | None = None
+        self.readout_uuid: str | None = None
+        self.client = classroom.FrameClient(
+            port, timeout=TIMEOUT, keep_payloads=False, on_frame=self._frame, headers={"Cookie": cookie}
+        )
+
+    def key(self):
+        c, u = self.client, self.readout_uuid
+        if u is None:
+            k = _readout_key(c)
+            if k is not None:
+                self.readout_uuid = next(
+                    g.uuid
+                    for g in c.gui_components()
+                    if g.kind == "html" and classroom.readout_key(str(g.props.get("content", "")))
+                )
+            return k
+        g = c.gui(u)
+        return classroom.readout_key(str(g.props.get("content", ""))) if g is not None else None
+
+    def expect(self, target: tuple[str, str]) -> None:
+        self.hit = None
+        self.target = target
+        self._frame(time.perf_counter())  # already there (e.g. the same state twice)
+
+    def _frame(self, t_recv: float) -> None:
+        if self.target is not None and self.hit is None and self.key() == self.target:
+            self.hit = t_recv
+
+
+def _key_of(scn) -> tuple[str, str]:
+    from patchviz import api
+    from patchviz.app.session import _fmt
+
+    r = api.solve(scn, fields=False)
+    return (_fmt(float(r.Fy), "N"), _fmt(r.params.sigma_cr, "", 3))
+
+
+def test_thirty_followers_through_two_processes_reach_the_lecturer_within_a_second(tmp_path, monkeypatch):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from patchviz.app.pool import ServerPool
+
+    monkeypatch.setenv("PATCHVIZ_HOME", str(tmp_path / "home"))
+    expected = classroom.Expected()
+    pool = ServerPool("default", port=0, processes=2, front="proxy", access=ClassAccess(TOKEN, CODE))
+    followers: list[_Follower] = []
+    lect = None
+    try:
+        assert pool.relay is not None
+        status, _, body, dt = _http(pool.port, "/")  # through the front: refused at once
+        assert status == 403 and b"join code" in body and dt < 1.0
+        lect = classroom.FrameClient(pool.port, timeout=TIMEOUT, headers={"Cookie": f"{LEAD_COOKIE}={TOKEN}"})
+        assert lect.wait_for(lambda: lect.gui_by_label("Lead the class") is not None, timeout=TIMEOUT)
+        with ThreadPoolExecutor(8) as ex:
+            followers = list(
+                ex.map(lambda _: _Follower(pool.port, f"{JOIN_COOKIE}={CODE}"), range(FOLLOWERS))
+            )
+        assert min(pool.served) >= FOLLOWERS // 2  # the tabs are spread over both processes
+        for f in followers:
+            c = f.client
+            assert c.wait_for(lambda c=c: "Following the lecturer" in _banner(c), timeout=TIMEOUT)
+            assert c.wait_for(lambda f=f: f.key() is not None, timeout=TIMEOUT)
+            assert c.gui_by_label("Lead the class") is None
+        time.sleep(1.0)  # every session has rendered its first frame
+
+        base = default_scenario()
+        lesson = load_lesson("ch3_adhesion_sliding_spin")
+        moves = [
+            ("σy", lambda: lect.set_gui_value(lect.gui_by_label(SIGMA_Y).uuid, 0.2), expected.key(1.0, 0.2)),
+            ("μ", lambda: lect.set_gui_value(lect.gui_by_label(MU).uuid, 0.8), expected.key(0.8, 0.2)),
+            (
+                "lesson step 1",
+                lambda: lect.set_gui_value(lect.gui_by_label("Lesson").uuid, lesson.title),
+                _key_of(lesson.step(1).scenario),
+            ),
+            (
+                "lesson step 2",
+                lambda: lect.click_button(lect.gui_by_label("Next step ▶").uuid),
+                _key_of(lesson.step(2).scenario),
+            ),
+        ]
+        worst = {}
+        before = _key_of(base)
+        for name, act, target in moves:
+            assert target != before  # every move changes what the followers show
+            before = target
+            for f in followers:
+                f.expect(target)
+            t0 = time.perf_counter()
+            act()
+            end = time.monotonic() + 10.0
+            while time.monotonic() < end and any(f.hit is None for f in followers):
+                time.sleep(0.01)
+            late = [f.key() for f in followers if f.hit is None]
+            assert not late, f"{name}: {len(late)} followers never showed {target}: {late[:3]}"
+            worst[name] = max(f.hit - t0 for f in followers)
+            time.sleep(0.5)
+        print(f"slowest follower per move (s): {worst}")
+        assert all(v < 1.0 for v in worst.values()), worst
+
+        # a student without the token cannot lead: the lecturer's controls from its tab and its
+        # own moves reach nobody else
+        rogue, others = followers[0], followers[1:]
+        state = _key_of(lesson.step(2).scenario)
+        for uuid, value in (
+            (lect.gui_by_label("Lead the class").uuid, False),
+            (lect.gui_by_label(SIGMA_Y).uuid, 0.45),
+            (lect.gui_by_label("Next step ▶").uuid, True),
+        ):
+            rogue.client.send({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}})
+        rogue.client.set_gui_value(rogue.client.gui_by_label(SIGMA_Y).uuid, 0.05)
+        assert rogue.client.wait_for(lambda: "Exploring on your own" in _banner(rogue.client), timeout=10)
+        time.sleep(1.0)
+        assert _key_of_client(lect) == state
+        assert all(f.key() == state for f in others)
+    finally:
+        for f in followers:
+            f.client.close()
+        if lect is not None:
+            lect.close()
+        pool.stop()
+
+
+def _key_of_client(c: ViserTestClient):
+    return _readout_key(c)

@@ -61,6 +61,7 @@ from ..lessons import list_lessons
 from ..scenario import dumps_scenario, scenario_from_dict
 from ..viz.controls import ExplorerState
 from ..viz.scene import DisplayOptions
+from ..viz.viewplan import SweepCache
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -370,6 +371,9 @@ class FollowHub:
         self.serial = 0  # of the newest lead
         self._panels: set[FollowPanel] = set()
         self._due: set[FollowPanel] = set()
+        # the plot sweeps of the followers: they show one state, so one follower's sweeps serve
+        # all (their renders take turns at the process's render gate)
+        self.sweeps = SweepCache()
         self._outbox: str | None = None
         self._stopped = False
         self._sock: socket.socket | None = None
@@ -641,6 +645,7 @@ class FollowPanel:
         self.hub = hub
         self.lead = bool(lead)
         self.following = not self.lead
+        self._own_cache = session.cache
         self.applied = 0  # serial of the last lead applied
         self.last: Lead | None = None
         self._local = threading.local()
@@ -659,6 +664,7 @@ class FollowPanel:
             self.h["explore"].on_click(lambda _e: self.explore())
             self.h["rejoin"].on_click(lambda _e: self.rejoin())
         session.on_submit = self._submitted
+        self._share_sweeps()
         hub.attach(self)
         if self.lead:
             self._publish(False)
@@ -697,14 +703,20 @@ class FollowPanel:
     def explore(self) -> None:
         """Stop following (the tab keeps its state)."""
         self.following = False
+        self._share_sweeps()
         self._show()
 
     def rejoin(self) -> None:
         """Follow again: the newest lead is applied at once."""
         self.following = True
         self.applied = 0
+        self._share_sweeps()
         self._show()
         self.hub.request(self)
+
+    def _share_sweeps(self) -> None:
+        """A following tab's plots come from the hub's sweeps, an exploring tab's from its own."""
+        self.session.cache = self.hub.sweeps if self.following else self._own_cache
 
     def apply(self, lead: Lead, serial: int) -> None:
         """Show ``lead`` in this tab (the hub's thread), unless the tab explores on its own."""
@@ -801,3 +813,5 @@ class FollowPanel:
 
     def close(self) -> None:
         self.hub.detach(self)
+        self.following = False
+        self._share_sweeps()  # the session clears its own cache when it closes, not the hub's

@@ -308,7 +308,10 @@ class ServerPool:
             except OSError:
                 writer.close()
                 return
-            await asyncio.gather(self._pump(reader, up_writer), self._pump(up_reader, writer))
+            try:
+                await asyncio.gather(self._pump(reader, up_writer), self._pump(up_reader, writer))
+            except asyncio.CancelledError:  # the front stops: end quietly (no "task cancelled" log)
+                pass
             for w in (writer, up_writer):
                 w.close()
         finally:
