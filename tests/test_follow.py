@@ -83,10 +83,11 @@ def test_only_the_lecturers_token_leads():
     a = ClassAccess(lead_token=TOKEN, join_code=CODE)
     ok = a.decide(f"/?lead={TOKEN}", {}, websocket=False)
     assert ok.status == 303 and dict(ok.headers)["Set-Cookie"].startswith(f"{LEAD_COOKIE}={TOKEN};")
-    bad = a.decide(f"/?lead={TOKEN[:-1]}x", {}, websocket=False)
+    other = TOKEN[:-1] + ("y" if TOKEN.endswith("x") else "x")  # one character off
+    bad = a.decide(f"/?lead={other}", {}, websocket=False)
     assert bad.status == 403 and b"Not the lecturer" in bad.body
     assert a.is_lecturer({LEAD_COOKIE: TOKEN})
-    assert not a.is_lecturer({LEAD_COOKIE: TOKEN + "x"}) and not a.is_lecturer({})
+    assert not a.is_lecturer({LEAD_COOKIE: other}) and not a.is_lecturer({})
     assert not ClassAccess(join_code=CODE).is_lecturer({LEAD_COOKIE: TOKEN})  # no lecturer at all
     assert a.decide("/", {LEAD_COOKIE: TOKEN}, websocket=True) is None  # the lecturer needs no code
     assert cookies_of(["a=1; patchviz_lead=xyz", 'broken="', "b=2"]) == {

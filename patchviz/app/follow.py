@@ -57,11 +57,12 @@ from http.cookies import CookieError, SimpleCookie
 from typing import TYPE_CHECKING, Any
 from urllib.parse import parse_qs, urlsplit
 
-from ..lessons import list_lessons
+from ..lessons import list_lessons, load_lesson
 from ..scenario import dumps_scenario, scenario_from_dict
 from ..viz.controls import ExplorerState
 from ..viz.scene import DisplayOptions
 from ..viz.viewplan import SweepCache
+from .lessons_panel import NO_LESSON
 
 if TYPE_CHECKING:
     from .session import ClientSession
@@ -374,6 +375,7 @@ class FollowHub:
         # the plot sweeps of the followers: they show one state, so one follower's sweeps serve
         # all (their renders take turns at the process's render gate)
         self.sweeps = SweepCache()
+        self._lessons: dict[str, Any] = {}
         self._outbox: str | None = None
         self._stopped = False
         self._sock: socket.socket | None = None
@@ -408,6 +410,20 @@ class FollowHub:
             if self.latest is not None and panel in self._panels:
                 self._due.add(panel)
                 self._cv.notify_all()
+
+    def lesson(self, name: str) -> Any:
+        """The lesson ``name``, read once per process (None when it cannot be read)."""
+        with self._cv:
+            if name in self._lessons:
+                return self._lessons[name]
+        try:
+            lesson = load_lesson(name)
+        except (ValueError, OSError) as exc:
+            log.warning("lesson %s not loaded: %s", name, exc)
+            lesson = None
+        with self._cv:
+            self._lessons[name] = lesson
+        return lesson
 
     def followers(self) -> int:
         with self._cv:
@@ -444,6 +460,8 @@ class FollowHub:
         self._take(lead, None)
 
     def _run(self) -> None:
+        for name in _LESSONS:  # read every lesson once, before the first lead needs one
+            self.lesson(name)
         while True:
             with self._cv:
                 while not self._stopped and not self._due and self._outbox is None:
@@ -656,7 +674,7 @@ class FollowPanel:
             self.banner = gui.add_html(self._leading_html(), order=-3.0)
             self.h["lead"] = gui.add_checkbox("Lead the class", True, order=-2.0)
             self.h["lead"].on_update(self._lead_toggled)
-            session.lessons.h["lesson"].on_update(lambda _e: self._publish(False))
+            session.lessons.h["lesson"].on_update(self._lesson_picked)
         else:
             self.banner = gui.add_html("", order=-3.0, visible=False)
             self.h["explore"] = gui.add_button("Explore on my own", order=-2.0, visible=False)
@@ -683,13 +701,27 @@ class FollowPanel:
 
     def _lead_toggled(self, _event: Any) -> None:
         self.banner.content = self._leading_html()
+        self._share_sweeps()
         if self.h["lead"].value:
+            self.last = None  # the followers may have rejoined meanwhile: lead again at once
             self._publish(False)
 
-    def _publish(self, interactive: bool) -> None:
+    def _lesson_picked(self, _event: Any) -> None:
+        """Leaving the lesson changes no state (no submit): the followers leave it too. (A
+        lesson picked shows its first step, which is published like any change.)"""
+        if self.session.lessons.h["lesson"].value == NO_LESSON:
+            self._publish(False, no_lesson=True)
+
+    def _publish(self, interactive: bool, no_lesson: bool = False) -> None:
         if not self.lead or self.session.closed or not self.h["lead"].value:
             return
-        self.hub.publish(lead_of(self.session, interactive))
+        lead = lead_of(self.session, interactive)
+        if no_lesson:  # the lesson box's own callback may not have closed it yet
+            lead = replace(lead, lesson=None, step=0, steps=0)
+        if lead == self.last:  # nothing new (e.g. the lesson box's two callbacks of one pick)
+            return
+        self.last = lead
+        self.hub.publish(lead)
 
     # -------------------------------------------------------------- every tab
     def _submitted(self, session: ClientSession, interactive: bool) -> None:
@@ -715,8 +747,11 @@ class FollowPanel:
         self.hub.request(self)
 
     def _share_sweeps(self) -> None:
-        """A following tab's plots come from the hub's sweeps, an exploring tab's from its own."""
-        self.session.cache = self.hub.sweeps if self.following else self._own_cache
+        """The plots of a tab that leads or follows come from the hub's sweeps (in the
+        lecturer's process the lecturer's frame computes them for its followers), those of a
+        tab that explores on its own from its own."""
+        shared = self.following or (self.lead and "lead" in self.h and bool(self.h["lead"].value))
+        self.session.cache = self.hub.sweeps if shared else self._own_cache
 
     def apply(self, lead: Lead, serial: int) -> None:
         """Show ``lead`` in this tab (the hub's thread), unless the tab explores on its own."""
@@ -735,13 +770,12 @@ class FollowPanel:
                 if not self.following:
                     return
                 lp = s.lessons
+                stepped = False
                 if lead.lesson is not None and (
                     lead.lesson != getattr(lp.lesson, "name", None) or lead.step != lp.n
                 ):
-                    self._show_step(lead)
+                    stepped = self._show_step(lead)
                 elif lead.lesson is None and lp.lesson is not None:
-                    from .lessons_panel import NO_LESSON
-
                     lp.h["lesson"].value = NO_LESSON  # the box's own callback closes the lesson
                 own = s.state
                 state = replace(
@@ -750,30 +784,40 @@ class FollowPanel:
                     display=replace(lead.state.display, line_scale=own.display.line_scale),
                 )
                 tp = s.transient
+                synced = False
                 if lead.s_bar is not None or tp.on:
                     if self.last is None or self.last.state.scenario != lead.state.scenario or not tp.on:
                         tp.sync_from(lead.state.scenario)
-                s.set_state(state)
-                if lead.s_bar is not None and tp.on:
-                    tp.set_s_bar(lead.s_bar)  # renders
+                        synced = True
+                if stepped and not synced and lead.s_bar is None and s.state == state:
+                    pass  # the lesson box has shown and submitted the step's state: the lead's
                 else:
-                    s.submit(lead.interactive)
+                    s.set_state(state)
+                    if lead.s_bar is not None and tp.on:
+                        tp.set_s_bar(lead.s_bar)  # renders
+                    else:
+                        s.submit(lead.interactive)
                 self.applied = serial
                 self.last = lead
         finally:
             self._local.applying = False
         self._show()
 
-    def _show_step(self, lead: Lead) -> None:
-        """The lesson box at the lead's step (the box loads the lesson and frames the camera)."""
+    def _show_step(self, lead: Lead) -> bool:
+        """The lesson box at the lead's step: its text, the step's state, camera framing and
+        plots (:meth:`~patchviz.app.lessons_panel.LessonPanel.go`); the lesson is read once
+        per process. False when the step cannot be shown."""
         lp = self.session.lessons
         title = lp.lessons.get(lead.lesson)
-        if title is None:
-            return
+        lesson = self.hub.lesson(lead.lesson) if lead.lesson is not None else None
+        if title is None or lesson is None or not 1 <= lead.step <= len(lesson):
+            return False
         if getattr(lp.lesson, "name", None) != lead.lesson:
-            lp.h["lesson"].value = title  # loads the lesson and shows its first step
-        if lp.n != lead.step:
-            lp.go(lead.step)
+            with self.session.syncing():  # the box's callback would read the lesson again
+                lp.h["lesson"].value = title
+            lp.lesson = lesson
+        lp.go(lead.step)
+        return True
 
     def banner_text(self) -> str:
         """The banner's words (for a student tab)."""
@@ -814,4 +858,4 @@ class FollowPanel:
     def close(self) -> None:
         self.hub.detach(self)
         self.following = False
-        self._share_sweeps()  # the session clears its own cache when it closes, not the hub's
+        self.session.cache = self._own_cache  # the session clears its own cache when it closes, not the hub's
