@@ -492,15 +492,9 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         n = auto_processes(args.host) if args.processes == "auto" else int(args.processes)
         if n > 1:
             front = getattr(args, "front", "auto")
-            return serve_pool(
-                args.preset,
-                host=args.host,
-                port=args.port,
-                processes=n,
-                front=front,
-                child_args=child,
-                access=access,
-            )
+            klass = {"access": access} if access.active else {}  # a class: its lecturer and code
+            where = {"host": args.host, "port": args.port, "processes": n, "front": front}
+            return serve_pool(args.preset, **where, child_args=child, **klass)
         if data is not None:
             extra["data"] = data
         if getattr(args, "presenter", False):

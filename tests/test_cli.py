@@ -253,8 +253,8 @@ def test_bare_patchviz_with_serve_options_serves(capsys, monkeypatch):
 
     calls = []
     monkeypatch.setattr(
-        patchviz.explorer, "serve", lambda scn, host, port: calls.append((scn, host, port)) or 0
-    )
+        patchviz.explorer, "serve", lambda scn, host, port, **kw: calls.append((scn, host, port)) or 0
+    )  # an exposed host also passes the class's access (a lecturer)
     rc, out, err = run(capsys, "--port", "8123")
     assert rc == 0, err
     ((scn, host, port),) = calls

@@ -34,6 +34,7 @@ from patchviz.viz.scene import DisplayOptions
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import classroom  # noqa: E402
+import follow_class  # noqa: E402
 from support.viser_client import ViserTestClient  # noqa: E402
 
 TOKEN = new_token()
@@ -236,13 +237,7 @@ def _join(app: ExplorerServer, cookie: str) -> tuple[ViserTestClient, object]:
     return c, panel
 
 
-def _readout_key(c: ViserTestClient):
-    for g in c.gui_components():
-        if g.kind == "html":
-            k = classroom.readout_key(str(g.props.get("content", "")))
-            if k:
-                return k
-    return None
+_readout_key = follow_class.readout_key
 
 
 def _banner(c: ViserTestClient) -> str:
@@ -385,58 +380,12 @@ def test_a_server_without_a_class_has_no_follow_panel(tmp_path, monkeypatch):
 FOLLOWERS = 30
 
 
-class _Follower:
-    """A headless student tab that notes when its readout first shows ``target``."""
-
-    def __init__(self, port: int, cookie: str) -> None:
-        self.target: tuple[str, str] | None = None
-        self.hit: float | None = None
-        self.readout_uuid: str | None = None
-        self.client = classroom.FrameClient(
-            port, timeout=TIMEOUT, keep_payloads=False, on_frame=self._frame, headers={"Cookie": cookie}
-        )
-
-    def key(self):
-        c, u = self.client, self.readout_uuid
-        if u is None:
-            k = _readout_key(c)
-            if k is not None:
-                self.readout_uuid = next(
-                    g.uuid
-                    for g in c.gui_components()
-                    if g.kind == "html" and classroom.readout_key(str(g.props.get("content", "")))
-                )
-            return k
-        g = c.gui(u)
-        return classroom.readout_key(str(g.props.get("content", ""))) if g is not None else None
-
-    def expect(self, target: tuple[str, str]) -> None:
-        self.hit = None
-        self.target = target
-        self._frame(time.perf_counter())  # already there (e.g. the same state twice)
-
-    def _frame(self, t_recv: float) -> None:
-        if self.target is not None and self.hit is None and self.key() == self.target:
-            self.hit = t_recv
-
-
-def _key_of(scn) -> tuple[str, str]:
-    from patchviz import api
-    from patchviz.app.session import _fmt
-
-    r = api.solve(scn, fields=False)
-    return (_fmt(float(r.Fy), "N"), _fmt(r.params.sigma_cr, "", 3))
-
-
 def test_thirty_followers_through_two_processes_reach_the_lecturer_within_a_second(tmp_path, monkeypatch):
-    from concurrent.futures import ThreadPoolExecutor
-
     from patchviz.app.pool import ServerPool
 
     monkeypatch.setenv("PATCHVIZ_HOME", str(tmp_path / "home"))
-    expected = classroom.Expected()
     pool = ServerPool("default", port=0, processes=2, front="proxy", access=ClassAccess(TOKEN, CODE))
-    followers: list[_Follower] = []
+    followers: list = []
     lect = None
     try:
         assert pool.relay is not None
@@ -444,10 +393,7 @@ def test_thirty_followers_through_two_processes_reach_the_lecturer_within_a_seco
         assert status == 403 and b"join code" in body and dt < 1.0
         lect = classroom.FrameClient(pool.port, timeout=TIMEOUT, headers={"Cookie": f"{LEAD_COOKIE}={TOKEN}"})
         assert lect.wait_for(lambda: lect.gui_by_label("Lead the class") is not None, timeout=TIMEOUT)
-        with ThreadPoolExecutor(8) as ex:
-            followers = list(
-                ex.map(lambda _: _Follower(pool.port, f"{JOIN_COOKIE}={CODE}"), range(FOLLOWERS))
-            )
+        followers = follow_class.connect_followers(pool.port, f"{JOIN_COOKIE}={CODE}", FOLLOWERS)
         assert min(pool.served) >= FOLLOWERS // 2  # the tabs are spread over both processes
         for f in followers:
             c = f.client
@@ -456,55 +402,29 @@ def test_thirty_followers_through_two_processes_reach_the_lecturer_within_a_seco
             assert c.gui_by_label("Lead the class") is None
         time.sleep(1.0)  # every session has rendered its first frame
 
-        base = default_scenario()
-        lesson = load_lesson("ch3_adhesion_sliding_spin")
-        moves = [
-            ("σy", lambda: lect.set_gui_value(lect.gui_by_label(SIGMA_Y).uuid, 0.2), expected.key(1.0, 0.2)),
-            ("μ", lambda: lect.set_gui_value(lect.gui_by_label(MU).uuid, 0.8), expected.key(0.8, 0.2)),
-            (
-                "lesson step 1",
-                lambda: lect.set_gui_value(lect.gui_by_label("Lesson").uuid, lesson.title),
-                _key_of(lesson.step(1).scenario),
-            ),
-            (
-                "lesson step 2",
-                lambda: lect.click_button(lect.gui_by_label("Next step ▶").uuid),
-                _key_of(lesson.step(2).scenario),
-            ),
-        ]
-        worst = {}
-        before = _key_of(base)
-        for name, act, target in moves:
-            assert target != before  # every move changes what the followers show
-            before = target
-            for f in followers:
-                f.expect(target)
-            t0 = time.perf_counter()
-            act()
-            end = time.monotonic() + 10.0
-            while time.monotonic() < end and any(f.hit is None for f in followers):
-                time.sleep(0.01)
-            late = [f.key() for f in followers if f.hit is None]
-            assert not late, f"{name}: {len(late)} followers never showed {target}: {late[:3]}"
-            worst[name] = max(f.hit - t0 for f in followers)
-            time.sleep(0.5)
+        plan = follow_class.moves(lect, mu=0.8, sigma_y=0.2)
+        lat = follow_class.run_moves(followers, plan)
+        worst = {k: round(max(v), 3) for k, v in lat.items()}
         print(f"slowest follower per move (s): {worst}")
+        assert len(lat) == 5 and all(len(v) == FOLLOWERS for v in lat.values())
         assert all(v < 1.0 for v in worst.values()), worst
 
         # a student without the token cannot lead: the lecturer's controls from its tab and its
         # own moves reach nobody else
         rogue, others = followers[0], followers[1:]
-        state = _key_of(lesson.step(2).scenario)
+        state = follow_class.readout_key(lect)
+        assert all(f.key() == state for f in followers)
         for uuid, value in (
             (lect.gui_by_label("Lead the class").uuid, False),
             (lect.gui_by_label(SIGMA_Y).uuid, 0.45),
-            (lect.gui_by_label("Next step ▶").uuid, True),
+            (lect.gui_by_label("Lesson").uuid, load_lesson("ch1_slips").title),
         ):
             rogue.client.send({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}})
         rogue.client.set_gui_value(rogue.client.gui_by_label(SIGMA_Y).uuid, 0.05)
         assert rogue.client.wait_for(lambda: "Exploring on your own" in _banner(rogue.client), timeout=10)
+        assert rogue.client.wait_for(lambda: rogue.key() != state, timeout=10)
         time.sleep(1.0)
-        assert _key_of_client(lect) == state
+        assert follow_class.readout_key(lect) == state
         assert all(f.key() == state for f in others)
     finally:
         for f in followers:
@@ -514,5 +434,21 @@ def test_thirty_followers_through_two_processes_reach_the_lecturer_within_a_seco
         pool.stop()
 
 
-def _key_of_client(c: ViserTestClient):
-    return _readout_key(c)
+def test_followers_take_the_transient_mode_and_its_timeline(klass):
+    lect, lpanel = _join(klass, f"{LEAD_COOKIE}={TOKEN}")
+    st, panel = _join(klass, f"{JOIN_COOKIE}={CODE}")
+    try:
+        tp = panel.session.transient
+        assert _until(lambda: panel.last is not None, 10.0) and not tp.on
+        lect.set_gui_value(lect.gui_by_label("Transient mode").uuid, True)
+        assert _until(lambda: tp.on, 10.0)
+        sbar = next(g for g in lect.gui_components() if (g.label or "").startswith("s̄ = s/2a"))
+        lect.set_gui_value(sbar.uuid, 1.0)
+        assert _until(lambda: tp.h["s_bar"].value == pytest.approx(1.0), 10.0)
+        assert panel.following and panel.last.s_bar == pytest.approx(1.0)
+        assert panel.session.scenario.transient == lpanel.session.current()[1].scenario.transient
+        lect.set_gui_value(lect.gui_by_label("Transient mode").uuid, False)
+        assert _until(lambda: not tp.on, 10.0) and panel.following
+    finally:
+        for c in (lect, st):
+            c.close()

@@ -160,14 +160,18 @@ def test_processes_default_is_auto() -> None:
 def test_auto_on_an_exposed_host_starts_a_pool(monkeypatch) -> None:
     seen = {}
 
-    def fake_pool(preset, host, port, processes, front, child_args=()):
+    def fake_pool(preset, host, port, processes, front, child_args=(), access=None):
         seen.update(preset=preset, host=host, port=port, processes=processes, front=front)
+        seen.update(lecturer=access.lead_token is not None, code=access.join_code)
         return 0
 
     monkeypatch.setattr(pool_mod, "serve_pool", fake_pool)
     monkeypatch.setattr(pool_mod, "auto_processes", lambda host: 3 if host == "0.0.0.0" else 1)
-    assert main(["serve", "--host", "0.0.0.0", "--port", "9999"]) == 0
-    assert seen == {"preset": "default", "host": "0.0.0.0", "port": 9999, "processes": 3, "front": "auto"}
+    assert main(["serve", "--host", "0.0.0.0", "--port", "9999", "--join-code", "abc"]) == 0
+    assert seen == {
+        "preset": "default", "host": "0.0.0.0", "port": 9999, "processes": 3, "front": "auto",
+        "lecturer": True, "code": "abc",
+    }  # fmt: skip
 
 
 @pytest.mark.parametrize("value", ["0", "65", "two"])
