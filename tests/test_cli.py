@@ -192,8 +192,8 @@ def test_no_arguments_serves_the_default_scenario(capsys, monkeypatch):
 
     calls = []
     monkeypatch.setattr(
-        patchviz.explorer, "serve", lambda scn, host, port: calls.append((scn, host, port)) or 0
-    )
+        patchviz.explorer, "serve", lambda scn, host, port, **kw: calls.append((scn, host, port)) or 0
+    )  # an exposed host also passes the class's access (a lecturer)
     rc, out, err = run(capsys)
     assert rc == 0, err
     ((scn, host, port),) = calls
@@ -238,7 +238,7 @@ def test_every_serve_option_is_reachable_without_the_command():
     serve_flags = {f for a in sub.choices["serve"]._actions for f in a.option_strings} - {"-h", "--help"}
     assert serve_flags == {
         "--host", "--port", "--preset", "--processes", "--front", "--shared-port", "--data", "--convention",
-        "--presenter",
+        "--presenter", "--join-code", "--lecturer", "--class-env",
     }  # fmt: skip
     for flag in serve_flags:
         assert cli.with_default_command([flag])[:2] == ["serve", flag]

@@ -725,11 +725,15 @@ class FollowPanel:
 
     # -------------------------------------------------------------- every tab
     def _submitted(self, session: ClientSession, interactive: bool) -> None:
-        """The session's ``on_submit`` hook: its state changed."""
-        if self.lead:
-            self._publish(interactive)
-        elif not getattr(self._local, "applying", False) and self.following:
-            self.explore()  # an input of the student's own
+        """The session's ``on_submit`` hook: its state changed. (Never raises: the tab's own
+        frame is already on its way.)"""
+        try:
+            if self.lead:
+                self._publish(interactive)
+            elif not getattr(self._local, "applying", False) and self.following:
+                self.explore()  # an input of the student's own
+        except Exception:
+            log.exception("follow: the change of client %s not handled", self.session.client.client_id)
 
     # -------------------------------------------------------------- student
     def explore(self) -> None:

@@ -499,8 +499,8 @@ def serve(
     )
     warning = exposure_warning(host)
     print(address_line(host, app.port), flush=True)
-    if print_class:
-        for line in class_lines(host, app.port, app.access):
+    if print_class and access is not None:
+        for line in class_lines(host, app.port, access):
             print(line, flush=True)
     if warning is not None:
         print(warning, file=sys.stderr, flush=True)
