@@ -598,6 +598,7 @@ ALIASES = {
     "march-richardson": "numerical",
     "exact-closed-form": "exact_closed_form",  # SteadyResult.model of the exact theory
     "exact-trajectories": "exact_trajectories",
+    "exact-march": "exact_trajectories",  # the same (5.4c), marched once per circle
 }
 
 

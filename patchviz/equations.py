@@ -4,7 +4,7 @@ The PNGs live in ``patchviz/static/equations/`` (installed with the package), on
 rendered once by ``docs/render_equations.py`` and committed. ``index.json`` there maps each model
 of the solver (``SteadyResult.model``: "vanishing_sliding", "translational", "pure_spin",
 "lateral_spin", and "numerical" for the march; the exact theory of Ch. 5: "exact_closed_form" and
-"exact_trajectories", which the solver calls "exact-closed-form" and "exact-trajectories") and each
+"exact_trajectories", which the solver calls "exact-closed-form" and "exact-trajectories" or "exact-march") and each
 patch ("rectangular", "elliptical", or "thin" for the rectangular line model of Sects. 3.4-3.5;
 the exact theory has no thin variant) to the images that apply, e.g. the
 translational closed form on the ellipse → translational.png, translational_ellipse.png,
@@ -96,7 +96,7 @@ def equation_images(model: str, shape: str, thin: bool) -> list[Path]:
     """The equation images (absolute paths, in display order) for a solver ``model`` on a patch.
 
     ``model`` is a name of :data:`MODELS` or ``SteadyResult.model`` as the solver sets it ("march"
-    and "march-richardson" mean "numerical", "exact-closed-form" and "exact-trajectories" the
+    and "march-richardson" mean "numerical", "exact-closed-form", "exact-trajectories" and "exact-march" the
     exact theory's models); ``shape`` is "rectangular" or "elliptical"; ``thin``
     selects the thin-tyre line model (rectangular only). A ValueError names the valid values, e.g.
     for "pure_spin" on a patch of finite width, which the closed forms never produce.

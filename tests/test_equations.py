@@ -139,6 +139,7 @@ def test_index_matches_the_solver_models():
         "march-richardson": "numerical",
         "exact-closed-form": "exact_closed_form",
         "exact-trajectories": "exact_trajectories",
+        "exact-march": "exact_trajectories",
     }
     assert set(index["shapes"]) == {"rectangular", "elliptical", "thin"}
     for model, table in index["models"].items():
@@ -224,6 +225,7 @@ def test_images_for_solved_presets(preset):
             expected = {
                 "exact-closed-form": "exact_closed_form.png",
                 "exact-trajectories": "exact_trajectories.png",
+                "exact-march": "exact_trajectories.png",
             }[r.model]
         else:
             expected = "numerical.png" if r.method == "numerical" else f"{r.model}.png"

@@ -30,7 +30,7 @@ def test_scenario_round_trip_keeps_the_theory() -> None:
 def test_solve_routes_by_theory_and_keeps_the_spin_split() -> None:
     scn = _exact(sigma_x=0.05, sigma_y=0.1, phi_gamma=3.0, phi_psi=0.333)
     r = api.solve(scn)
-    assert r.theory == "exact" and r.model == "exact-trajectories"
+    assert r.theory == "exact" and r.model == "exact-march"
     assert float(r.phi_gamma) == 3.0 and float(r.phi_psi) == pytest.approx(0.333)
     direct = exact.solve_exact_numerical(scn.tyre, 0.05, 0.1, 3.0, 0.333, n_xi=40, n_eta=16)
     assert float(r.Fy) == pytest.approx(float(direct.Fy), rel=1e-12)

@@ -116,3 +116,33 @@ def test_a_new_frame_updates_the_nodes_it_changes(in_place):
     assert ("add", "/patch/bound", "mesh") not in sc.log
     assert np.array_equal(sc.nodes["/patch/bound"].props["faces"], full.meshes["/patch/bound"].faces)
     assert np.array_equal(sc.nodes["/patch/bound"].props["vertices"], full.meshes["/patch/bound"].vertices)
+
+
+def test_the_playback_swaps_surfaces_so_that_one_is_always_shown():
+    """``glb_swap``: a frame adds its surface as a second node and the last frame's surface
+    stays until ``retire``; the two names alternate, so the scene never holds more than two."""
+    sc = _Scene()
+    w = SceneWriter(sc, glb_swap=True)
+    frames = [_scene(sy, (30, 10)) for sy in (0.05, 0.1, 0.15, 0.2)]
+    w.write(frames[0], "/patch")
+    w.retire()
+    names = ["/patch/surface", "/patch/surface_swap", "/patch/surface", "/patch/surface_swap"]
+    for k in range(1, 4):
+        sc.log.clear()
+        w.write(frames[k], "/patch")
+        shown = [n for n, h in sc.nodes.items() if h.kind == "glb" and not h.removed]
+        assert [e for e in sc.log if e[0] == "remove"] == []  # the old surface is still there
+        assert set(shown) == {names[k - 1], names[k]}
+        m = frames[k].meshes["/patch/surface"]
+        assert sc.nodes[names[k]].props["glb_data"] == mesh_glb(m.vertices, m.faces, m.vertex_colors)
+        w.retire()
+        assert sc.log[-1] == ("remove", names[k - 1])
+        shown = [n for n, h in sc.nodes.items() if h.kind == "glb" and not h.removed]
+        assert shown == [names[k]]
+    # a frame without the surface removes the current node; the next one starts again
+    bare = _scene(0.2, (30, 10))
+    del bare.meshes["/patch/surface"]
+    w.write(bare, "/patch")
+    assert sc.nodes[names[3]].removed
+    with pytest.raises(ValueError, match="exclude"):
+        SceneWriter(sc, glb_in_place=True, glb_swap=True)

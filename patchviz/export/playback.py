@@ -38,6 +38,7 @@ from .view3d import check_scene, draw_scene
 
 MAX_FRAMES = 60
 FRAME_DT = 0.1  # s of playback per frame
+PLAYBACK_COLOUR_BANDS = 48  # one-colour meshes of a frame's stress surface at most
 
 
 def frame_distances(run: Any, max_frames: int = MAX_FRAMES) -> np.ndarray:
@@ -129,7 +130,9 @@ def scene_html(
             server.initial_camera.position = (px, py, pz)
             server.initial_camera.look_at = (lx, ly, lz)
         ser = server.get_scene_serializer()
-        writer = SceneWriter(server.scene)  # the live explorer's writer: the same nodes, frame by frame
+        # the live explorer's writer and nodes, the surface as one-colour bands: a GLB would be
+        # hidden in the browser while it parses a frame's new surface (SceneWriter)
+        writer = SceneWriter(server.scene, colour_bands=PLAYBACK_COLOUR_BANDS)
         writer.write(static, prefix="/road")
         for k, sc in enumerate(patch_frames):
             writer.write(sc, prefix="/patch")

@@ -134,15 +134,69 @@ def mesh_glb(
     )
 
 
+MAX_COLOUR_BANDS = 256
+
+
+def colour_bands(name: str, m: MeshItem, most: int) -> list[tuple[str, MeshItem]]:
+    """``m`` (per-vertex colours) as at most ``most`` one-colour meshes: each face takes the mean
+    of its vertices' RGB, rounded to the finest palette step (4, 8, 16, 32 or 64) that leaves at
+    most ``most`` colours (beyond that the commonest ``most`` and the nearest of them); the faces of one colour form one mesh (its used
+    vertices only), named ``{name}_{RRGGBB}`` after the palette colour, so that a band keeps its
+    node from one frame to the next; opaque, as the live view's GLB is drawn (it has no
+    material, so its vertex alpha and the mesh's opacity do not blend)."""
+    fc = m.vertex_colors[m.faces, :3].astype(np.float32).mean(axis=1)  # (F, 3)
+    for step in (4, 8, 16, 32, 64):
+        q = np.clip(np.rint(fc / step) * step, 0, 255).astype(np.uint32)
+        key = (q[:, 0] << 16) | (q[:, 1] << 8) | q[:, 2]
+        keys, inverse = np.unique(key, return_inverse=True)
+        if len(keys) <= most:
+            break
+    else:  # still too many: the commonest colours stay, every other face takes its nearest one
+        keep = np.sort(np.argsort(np.bincount(inverse))[::-1][:most])
+        palette = q[np.unique(inverse, return_index=True)[1]][keep].astype(np.float32)  # (most, 3)
+        nearest = np.argmin(((q[:, None, :].astype(np.float32) - palette[None]) ** 2).sum(axis=2), axis=1)
+        keys, inverse = keys[keep], nearest
+    order = np.argsort(inverse, kind="stable")
+    bounds = np.searchsorted(inverse[order], np.arange(len(keys) + 1))
+    out = []
+    for j, k in enumerate(keys):
+        faces = m.faces[order[bounds[j] : bounds[j + 1]]]
+        used, local = np.unique(faces, return_inverse=True)
+        r, g, b = ((int(k) >> sh) & 255 for sh in (16, 8, 0))
+        out.append((
+            f"{name}_{int(k):06x}",
+            MeshItem(
+                vertices=np.ascontiguousarray(m.vertices[used]),
+                faces=local.reshape(-1, 3).astype(np.uint32),
+                color=(r, g, b),
+                opacity=1.0,
+                double_sided=m.double_sided,
+            ),
+        ))  # fmt: skip
+    return out
+
+
 class SceneWriter:
     """Writes scenes into one viser scene API (``client.scene`` or a server's ``scene``)."""
 
-    def __init__(self, scene_api: Any, glb_in_place: bool = False):
-        """``glb_in_place``: update a per-vertex-coloured mesh by sending its node a new
-        ``glb_data`` (the live view: no remove and re-create per frame) instead of replacing the
-        node (the offline playback, whose recorded frames each create their surface)."""
+    def __init__(self, scene_api: Any, glb_in_place: bool = False, colour_bands: int = 0):
+        """How a per-vertex-coloured mesh (the stress surface) is written:
+
+        - ``glb_in_place``: as a GLB whose node gets the new ``glb_data`` when it changes (the
+          live view: no remove and re-create per frame);
+        - ``colour_bands`` > 0: as at most that many one-colour meshes, the faces grouped by
+          their colour rounded to a palette (:func:`colour_bands`). The offline playback does
+          this: a browser hides a GLB from the moment its data changes until it has parsed the
+          new one, which in software WebGL outlasts a drawn frame, so frames showed no surface;
+          a one-colour mesh is drawn in the frame that changes it;
+        - neither: as a GLB whose node is replaced."""
+        if glb_in_place and colour_bands:
+            raise ValueError("SceneWriter: glb_in_place and colour_bands exclude each other")
+        if not (isinstance(colour_bands, int) and 0 <= colour_bands <= MAX_COLOUR_BANDS):
+            raise ValueError(f"SceneWriter: colour_bands = {colour_bands!r}; valid range: integer in [0, {MAX_COLOUR_BANDS}]")
         self.api = scene_api
         self.glb_in_place = glb_in_place
+        self.colour_bands = colour_bands
         self._nodes: dict[str, tuple[Any, str, Any]] = {}  # name -> (handle, kind, signature)
         self._sent: dict[str, Any] = {}  # name -> the last values sent (skip unchanged ones)
         self._index: dict[str, tuple[np.ndarray, bytes, int]] = {}  # name -> (faces, index buffer, vertices)
@@ -219,7 +273,10 @@ class SceneWriter:
         if old is not None:
             old[0].remove()
         handle = self.api.add_mesh_simple(
-            name, m.vertices, m.faces, color=tuple(int(c) for c in m.color), opacity=m.opacity,
+            # opacity None: an opaque material (a transparent one, even at opacity 1, is sorted
+            # with the translucent meshes and can hide behind one drawn before it)
+            name, m.vertices, m.faces, color=tuple(int(c) for c in m.color),
+            opacity=None if m.opacity >= 1.0 else m.opacity,
             side="double" if m.double_sided else "front", flat_shading=False,
             cast_shadow=False, receive_shadow=False,
         )  # fmt: skip
@@ -231,6 +288,11 @@ class SceneWriter:
         """Write ``scene``; remove the nodes under ``prefix`` that it no longer has."""
         seen = set()
         for name, m in scene.meshes.items():
+            if self.colour_bands and m.vertex_colors is not None:
+                for band_name, band in colour_bands(name, m, self.colour_bands):
+                    seen.add(band_name)
+                    self._mesh(band_name, band)
+                continue
             seen.add(name)
             self._mesh(name, m)
         for name, ln in scene.lines.items():
