@@ -81,16 +81,21 @@ def main() -> None:
 
             t = interleaved(
                 {
-                    "march": lambda p=p, g=g: exact.solve_exact_numerical(p, sx, 0.05, PG, PP, grid=g, fields=False),
-                    "traced": lambda p=p, g=g: exact.solve_exact_traced(p, sx, 0.05, PG, PP, grid=g, fields=False),
+                    "march": lambda p=p, g=g: exact.solve_exact_numerical(
+                        p, sx, 0.05, PG, PP, grid=g, fields=False
+                    ),
+                    "traced": lambda p=p, g=g: exact.solve_exact_traced(
+                        p, sx, 0.05, PG, PP, grid=g, fields=False
+                    ),
                     "classic": lambda p=p, g=g: solve_numerical(p, sx, 0.05, PG + PP, grid=g, fields=False),
                     "fresh": fresh,
                 },
                 args.repeat,
             )
+            fresh = (t["fresh"] - t["march"]) * 1e3
             print(f"{shape:>12} {n:>4}x{m:<3} {t['march'] * 1e3:>7.2f}ms {t['traced'] * 1e3:>7.1f}ms "
                   f"{t['classic'] * 1e3:>7.2f}ms {t['march'] / t['classic']:>9.2f} "
-                  f"{t['traced'] / t['classic']:>9.1f} {(t['fresh'] - t['march']) * 1e3:>7.2f}ms")  # fmt: skip
+                  f"{t['traced'] / t['classic']:>9.1f} {fresh:>7.2f}ms")  # fmt: skip
 
     print("\n== 2. forces at 100x40 against converged references (sigma = (0.05, 0.08)) ==")
     print("   errors of Fx, Fy in % of mu Fz (Fz for mu = inf), Mz in % of mu Fz a")
@@ -135,7 +140,12 @@ def main() -> None:
     for n, m in ((40, 16), (100, 40)):
         g = make_grid(p, n, m)
         t = interleaved(
-            {"t": lambda g=g: exact.solve_exact_transient(p, [0.0], 0.05, 0.1, PG, PP, 0.3, n_out=61, grid=g)}, 3
+            {
+                "t": lambda g=g: exact.solve_exact_transient(
+                    p, [0.0], 0.05, 0.1, PG, PP, 0.3, n_out=61, grid=g
+                )
+            },
+            3,
         )
         print(f"  grid {n}x{m}: {t['t'] * 1e3:.0f} ms")
 

@@ -4,9 +4,9 @@ The PNGs live in ``patchviz/static/equations/`` (installed with the package), on
 rendered once by ``docs/render_equations.py`` and committed. ``index.json`` there maps each model
 of the solver (``SteadyResult.model``: "vanishing_sliding", "translational", "pure_spin",
 "lateral_spin", and "numerical" for the march; the exact theory of Ch. 5: "exact_closed_form" and
-"exact_trajectories", which the solver calls "exact-closed-form" and "exact-trajectories" or "exact-march") and each
-patch ("rectangular", "elliptical", or "thin" for the rectangular line model of Sects. 3.4-3.5;
-the exact theory has no thin variant) to the images that apply, e.g. the
+"exact_trajectories", which the solver calls "exact-closed-form" and "exact-trajectories" or
+"exact-march") and each patch ("rectangular", "elliptical", or "thin" for the rectangular line
+model of Sects. 3.4-3.5; the exact theory has no thin variant) to the images that apply, e.g. the
 translational closed form on the ellipse → translational.png, translational_ellipse.png,
 critical.png, pressure.png, stiffness_ellipse.png, friction.png, trail.png.
 

@@ -614,9 +614,7 @@ class SolveOptions:
         object.__setattr__(self, "grid", n)
         r = self.richardson
         if not (isinstance(r, bool) or (isinstance(r, str) and r == "auto")):
-            raise ValueError(
-                f"solve.richardson = {_show(r)} is not valid; valid values: true, false, 'auto'"
-            )
+            raise ValueError(f"solve.richardson = {_show(r)} is not valid; valid values: true, false, 'auto'")
 
     @property
     def use_richardson(self) -> bool:

@@ -22,7 +22,7 @@ import trimesh
 
 from patchviz.export import bundle, common, playback, tables
 from patchviz.export.bundle import export_files, headless_state, items_for_formats, scene_glb, zip_bytes
-from patchviz.export.scene_writer import mesh_glb
+from patchviz.export.scene_writer import colour_bands
 from patchviz.export.view3d import merge_scenes
 from patchviz.scenario import load_scenario
 
@@ -269,29 +269,41 @@ def test_steady_html_holds_the_scene(steady):
     html = export_files(steady, ("html",))["scene.html"].decode()
     payload = _decode_viser(html)
     names = set(_names(payload))
-    assert {"/patch/surface", "/patch/bound", "/road/plane", "/patch/edges/sliding"} <= names
+    assert {"/patch/bound", "/road/plane", "/patch/edges/sliding"} <= names
+    assert any(n and n.startswith("/patch/surface_") for n in names)  # the surface's colour bands
 
 
 def test_transient_html_plays_back_every_frame(transient):
+    """Every frame of the page shows its own surface: the one-colour bands of the frame's
+    surface (a GLB would be hidden while the browser parses each new one), sent at the frame's
+    time, and at no time a frame without a surface."""
     html = export_files(transient, ("html",))["playback.html"].decode()
     payload = _decode_viser(html)
     n = len(playback.frame_distances(transient.run))
     assert n > 10
     assert payload["durationSeconds"] == pytest.approx(n * playback.FRAME_DT)
-    msgs = list(zip(payload["messages"], _names(payload)))
-    surfaces = [t for (t, msg), name in msgs if name == "/patch/surface" and msg["type"] == "GlbMessage"]
-    removed = [t for (t, msg), name in msgs if name == "/patch/surface" and "Remove" in msg["type"]]
-    frame_t = np.arange(n) * playback.FRAME_DT
-    # a new surface for every frame whose surface changed (a frame like the one before keeps it)
+    msgs = [(t, msg, name) for (t, msg), name in zip(payload["messages"], _names(payload))]
+    band = [(t, msg, name) for t, msg, name in msgs if name and name.startswith("/patch/surface")]
+    assert not [1 for _, msg, _ in band if msg["type"] == "GlbMessage"]
     scenes = [sc for _, _, sc in playback.frames(transient.run, transient.display)]
-    glbs = [
-        mesh_glb(m.vertices, m.faces, m.vertex_colors) for m in (sc.meshes["/patch/surface"] for sc in scenes)
+    most = playback.PLAYBACK_COLOUR_BANDS
+    expected = [
+        {nm for nm, _ in colour_bands("/patch/surface", sc.meshes["/patch/surface"], most)} for sc in scenes
     ]
-    changed = [0] + [k for k in range(1, n) if glbs[k] != glbs[k - 1]]
-    assert len(changed) > 10
-    assert np.allclose(surfaces, frame_t[changed])
-    # the surface is only ever removed to be replaced in the same frame: no frame is without one
-    assert len(removed) == len(surfaces) - 1 and np.allclose(removed, surfaces[1:])
+    frame_t = np.arange(n) * playback.FRAME_DT
+    live: set[str] = set()
+    changed = 0
+    for k in range(n):
+        these = [(msg, name) for t, msg, name in band if abs(t - frame_t[k]) < 1e-9]
+        for msg, name in these:
+            if msg["type"] == "MeshMessage":
+                live.add(name)
+            elif msg["type"] == "RemoveSceneNodeMessage":
+                live.discard(name)
+        changed += bool(these)
+        assert live == expected[k], f"frame {k}: the bands shown are not the frame's"
+    assert changed > 10  # the surface changes along the run
+    assert all(any(abs(t - ft) < 1e-9 for ft in frame_t) for t, _, _ in band)  # only at frame times
 
 
 def test_gif_has_frames_and_mp4_skips_without_ffmpeg(transient, monkeypatch):

@@ -171,7 +171,7 @@ def test_lessons_are_packaged():
 
 def test_vocabulary_matches_the_scene_and_the_plots():
     scene = (ROOT / "patchviz" / "viz" / "scene.py").read_text(encoding="utf-8")
-    kinds = re.search(r'"/patch/edges/\{([a-z,]+)\}"', scene).group(1).split(",")
+    kinds = re.search(r'"/patch/edges/\{([a-z]+(?:,[a-z]+)+)\}"', scene).group(1).split(",")  # the node list
     assert set(EDGE_KINDS) == set(kinds)
     from patchviz.viz.viewplan import STEADY_KEYS, transient_plot_data
 

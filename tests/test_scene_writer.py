@@ -9,7 +9,7 @@ import pytest
 import trimesh
 
 from patchviz import api
-from patchviz.export.scene_writer import SceneWriter, index_buffer, mesh_glb
+from patchviz.export.scene_writer import SceneWriter, colour_bands, index_buffer, mesh_glb
 from patchviz.scenario import default_scenario
 from patchviz.viz.scene import DisplayOptions, build_patch_scene
 
@@ -118,31 +118,35 @@ def test_a_new_frame_updates_the_nodes_it_changes(in_place):
     assert np.array_equal(sc.nodes["/patch/bound"].props["vertices"], full.meshes["/patch/bound"].vertices)
 
 
-def test_the_playback_swaps_surfaces_so_that_one_is_always_shown():
-    """``glb_swap``: a frame adds its surface as a second node and the last frame's surface
-    stays until ``retire``; the two names alternate, so the scene never holds more than two."""
-    sc = _Scene()
-    w = SceneWriter(sc, glb_swap=True)
-    frames = [_scene(sy, (30, 10)) for sy in (0.05, 0.1, 0.15, 0.2)]
-    w.write(frames[0], "/patch")
-    w.retire()
-    names = ["/patch/surface", "/patch/surface_swap", "/patch/surface", "/patch/surface_swap"]
-    for k in range(1, 4):
-        sc.log.clear()
-        w.write(frames[k], "/patch")
-        shown = [n for n, h in sc.nodes.items() if h.kind == "glb" and not h.removed]
-        assert [e for e in sc.log if e[0] == "remove"] == []  # the old surface is still there
-        assert set(shown) == {names[k - 1], names[k]}
-        m = frames[k].meshes["/patch/surface"]
-        assert sc.nodes[names[k]].props["glb_data"] == mesh_glb(m.vertices, m.faces, m.vertex_colors)
-        w.retire()
-        assert sc.log[-1] == ("remove", names[k - 1])
-        shown = [n for n, h in sc.nodes.items() if h.kind == "glb" and not h.removed]
-        assert shown == [names[k]]
-    # a frame without the surface removes the current node; the next one starts again
-    bare = _scene(0.2, (30, 10))
-    del bare.meshes["/patch/surface"]
-    w.write(bare, "/patch")
-    assert sc.nodes[names[3]].removed
+def test_colour_bands_hold_every_face_in_its_palette_colour():
+    m = _scene(0.1, (30, 10)).meshes["/patch/surface"]
+    for most in (4, 16, 48, 256):
+        bands = colour_bands("/patch/surface", m, most)
+        assert 1 <= len(bands) <= most
+        assert sum(len(b.faces) for _, b in bands) == len(m.faces)
+        got = np.sort(np.concatenate([b.vertices[b.faces].reshape(-1, 9) for _, b in bands]), axis=0)
+        assert np.array_equal(got, np.sort(m.vertices[m.faces].reshape(-1, 9), axis=0))  # the same triangles
+        for name, b in bands:
+            assert name == "/patch/surface_{:02x}{:02x}{:02x}".format(*b.color) and b.opacity == 1.0
+            assert b.faces.max() < len(b.vertices) and len(np.unique(b.faces)) == len(b.vertices)
+            # a face's colour is its vertices' mean colour, rounded by the palette's step
+            mean = m.vertex_colors[m.faces, :3].astype(float).mean(axis=1)
+            tri = {tuple(t) for t in b.vertices[b.faces].reshape(-1, 9).round(7)}
+            own = np.array([tuple(t) in tri for t in m.vertices[m.faces].reshape(-1, 9).round(7)])
+            if most >= 16:
+                assert np.abs(mean[own] - np.array(b.color)).max() <= 32  # step 64 at most: half a step
+    with pytest.raises(ValueError, match="colour_bands"):
+        SceneWriter(_Scene(), colour_bands=-1)
     with pytest.raises(ValueError, match="exclude"):
-        SceneWriter(sc, glb_in_place=True, glb_swap=True)
+        SceneWriter(_Scene(), glb_in_place=True, colour_bands=8)
+
+
+def test_the_playback_bands_change_with_the_frame_and_none_is_a_glb():
+    sc = _Scene()
+    w = SceneWriter(sc, colour_bands=48)
+    for sy in (0.05, 0.1, 0.2):
+        frame = _scene(sy, (30, 10))
+        w.write(frame, "/patch")
+        live = {n for n, h in sc.nodes.items() if n.startswith("/patch/surface") and not h.removed}
+        assert live == {n for n, _ in colour_bands("/patch/surface", frame.meshes["/patch/surface"], 48)}
+        assert all(sc.nodes[n].kind == "mesh" for n in live)

@@ -140,10 +140,11 @@ MAX_COLOUR_BANDS = 256
 def colour_bands(name: str, m: MeshItem, most: int) -> list[tuple[str, MeshItem]]:
     """``m`` (per-vertex colours) as at most ``most`` one-colour meshes: each face takes the mean
     of its vertices' RGB, rounded to the finest palette step (4, 8, 16, 32 or 64) that leaves at
-    most ``most`` colours (beyond that the commonest ``most`` and the nearest of them); the faces of one colour form one mesh (its used
-    vertices only), named ``{name}_{RRGGBB}`` after the palette colour, so that a band keeps its
-    node from one frame to the next; opaque, as the live view's GLB is drawn (it has no
-    material, so its vertex alpha and the mesh's opacity do not blend)."""
+    most ``most`` colours (beyond that the commonest ``most`` and the nearest of them); the faces
+    of one colour form one mesh (its used vertices only), named ``{name}_{RRGGBB}`` after the
+    palette colour, so that a band keeps its node from one frame to the next; opaque, as the
+    live view's GLB is drawn (it has no material, so its vertex alpha and the mesh's opacity do
+    not blend)."""
     fc = m.vertex_colors[m.faces, :3].astype(np.float32).mean(axis=1)  # (F, 3)
     for step in (4, 8, 16, 32, 64):
         q = np.clip(np.rint(fc / step) * step, 0, 255).astype(np.uint32)
@@ -193,7 +194,10 @@ class SceneWriter:
         if glb_in_place and colour_bands:
             raise ValueError("SceneWriter: glb_in_place and colour_bands exclude each other")
         if not (isinstance(colour_bands, int) and 0 <= colour_bands <= MAX_COLOUR_BANDS):
-            raise ValueError(f"SceneWriter: colour_bands = {colour_bands!r}; valid range: integer in [0, {MAX_COLOUR_BANDS}]")
+            raise ValueError(
+                f"SceneWriter: colour_bands = {colour_bands!r}; "
+                f"valid range: integer in [0, {MAX_COLOUR_BANDS}]"
+            )
         self.api = scene_api
         self.glb_in_place = glb_in_place
         self.colour_bands = colour_bands
