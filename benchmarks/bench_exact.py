@@ -4,9 +4,10 @@ Prints, for several grids: the time of one steady solve by integration along the
 (fields stored) and of the closed form (5.16)-(5.43), the node-field error of the numerical route
 against the closed form with its fitted order, the cost of a batched Gough curve relative to the
 classic march on the same grid (ratios in one run: timings on shared machines are noisy), and the
-time of a transient run (5.22)-(5.26) with limited friction.
+time of a transient run (5.22)-(5.26) with limited friction by the march along the circles and by
+the traced reference route, with their ratio and the largest force differences between the two.
 
-Run:  python benchmarks/bench_exact.py [--repeat 20]
+Run:  python benchmarks/bench_exact.py [--repeat 20] [--only steady|gough|transient]
 """
 
 from __future__ import annotations
@@ -30,6 +31,9 @@ PG, PP = 3.0, 0.333  # Figs. 5.3/5.4
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=20)
+    ap.add_argument(
+        "--only", choices=("steady", "gough", "transient"), default=None, help="run one section only"
+    )
     args = ap.parse_args()
     cpu = "cpu"
     try:
@@ -38,6 +42,15 @@ def main() -> None:
     except (OSError, StopIteration):
         pass
     print(f"machine: {platform.machine()}, {cpu}, {os.cpu_count()} cores, python {platform.python_version()}")
+    if args.only in (None, "steady"):
+        steady_section(args)
+    if args.only in (None, "gough"):
+        gough_section(args)
+    if args.only in (None, "transient"):
+        transient_section(args)
+
+
+def steady_section(args) -> None:
     print("\n== steady state, phi_gamma = 3, phi_psi = 0.333 1/m, sigma = (0.05, 0.08) ==")
     print(f"{'shape':>12} {'grid':>8} {'numerical':>10} {'closed':>9} {'field err':>10} {'order':>6}")
     for shape in ("rectangular", "elliptical"):
@@ -62,6 +75,9 @@ def main() -> None:
             print(
                 f"{shape:>12} {n:>4}x{m:<3} {tn * 1e3:>8.2f}ms {tc * 1e3:>7.2f}ms {err:>10.2e} {order:>6.2f}"
             )
+
+
+def gough_section(args) -> None:
     print("\n== Gough curve: 60 points, limited friction (mu = 1), exact / classic march on the same grid ==")
     print(f"{'shape':>12} {'grid':>8} {'exact':>10} {'classic':>10} {'ratio':>7} {'ns/bristle':>11}")
     sx = np.linspace(-0.5, 0.5, 60)
@@ -78,15 +94,30 @@ def main() -> None:
             print(
                 f"{shape:>12} {n:>4}x{m:<3} {te * 1e3:>8.1f}ms {tc * 1e3:>8.2f}ms {te / tc:>7.0f} {ns:>11.0f}"
             )
-    print("\n== transient (limited friction), step input, 0.3 m, 61 outputs ==")
-    for n, m in ((40, 16), (60, 24), (100, 40)):
-        p = table_6_1("rectangular")
-        g = make_grid(p, n, m)
-        t = best_time(
-            lambda p=p, g=g: exact.solve_exact_transient(p, [0.0], 0.05, 0.1, PG, PP, 0.3, n_out=61, grid=g),
-            3,
-        )
-        print(f"  grid {n}x{m}: {t * 1e3:.0f} ms")
+
+
+def transient_section(args) -> None:
+    print("\n== transient (61 outputs over 0.3 m, limited friction), step input: march / traced route ==")
+    print(
+        f"{'shape':>12} {'grid':>8} {'march':>9} {'traced':>9} {'ratio':>6} {'dF/muFz':>9} {'dMz/muFza':>10}"
+    )
+    for shape in ("rectangular", "elliptical"):
+        p = table_6_1(shape)
+        for n, m in ((40, 16), (60, 24), (100, 40)):
+            g = make_grid(p, n, m)
+
+            def run(route, p=p, g=g):
+                return exact.solve_exact_transient(
+                    p, [0.0], 0.05, 0.1, PG, PP, 0.3, n_out=61, grid=g, route=route
+                )
+
+            tm = best_time(lambda: run("march"), max(3, args.repeat // 2))
+            tt = best_time(lambda: run("traced"), 3)
+            rm, rt = run("march"), run("traced")
+            df = max(np.abs(rm.Fx - rt.Fx).max(), np.abs(rm.Fy - rt.Fy).max()) / (p.mu * p.Fz)
+            dm = np.abs(rm.Mz - rt.Mz).max() / (p.mu * p.Fz * p.a)
+            row = f"{shape:>12} {n:>4}x{m:<3} {tm * 1e3:>7.1f}ms {tt * 1e3:>7.0f}ms {tt / tm:>6.1f}"
+            print(f"{row} {df:>9.1e} {dm:>10.1e}")
 
 
 if __name__ == "__main__":

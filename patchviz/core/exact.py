@@ -20,13 +20,17 @@ Two routes:
   ũ of (5.14), Σ of (5.17a) and Ψ = −ũ(x0) (5.17b), for the rectangle with its three leading
   edges and domains P1, P2, P3 (5.29)-(5.38) and for the ellipse (5.39)-(5.43) while
   a² <= b(b + 1/|ϕγ|); the transient (5.24)-(5.26) for constant inputs;
-* the numerical route (:func:`solve_exact_numerical`, :func:`solve_exact_transient`): each node
-  is traced back along its trajectory (exact rotation steps about Cγ(s), bisection for the
-  boundary crossing) to where it entered the patch or to s = 0, and (5.4c) is integrated
-  forward along that path with the exponential trapezoid rule (second order). With limited
-  friction every step ends with the exact return mapping of the Coulomb law (2.2), (2.3) (the
-  friction projection of Sect. 5.2, along the trajectories instead of straight rows), so the
-  sliding zone needs no simplification of the micro-sliding velocity.
+* the numerical route: in the reference routes (:func:`solve_exact_traced`,
+  :func:`solve_exact_transient_traced`) each node is traced back along its trajectory (exact
+  rotation steps about Cγ(s), bisection for the boundary crossing) to where it entered the
+  patch or to s = 0, and (5.4c) is integrated forward along that path with the exponential
+  trapezoid rule (second order). With limited friction every step ends with the exact return
+  mapping of the Coulomb law (2.2), (2.3) (the friction projection of Sect. 5.2, along the
+  trajectories instead of straight rows), so the sliding zone needs no simplification of the
+  micro-sliding velocity. :func:`solve_exact_numerical` and, for a constant ϕγ,
+  :func:`solve_exact_transient` take the same steps once along the circles about Cγ
+  (:mod:`patchviz.core.exact_march`) and interpolate to the nodes: O(1) work per node (and
+  step of the transient).
 
 Admissibility: the cambering centre must lie outside the patch, |ϕγ| b < 1 ((5.27), always true
 for a real wheel by (5.28)); the line model of the thin tyre has no width for the trajectories
@@ -510,6 +514,29 @@ def _steady_point(
 
 
 @njit(cache=True, nogil=True)
+def _steady_samples(spx, spy, q, sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, h, S,
+                    vs):  # fmt: skip  # pragma: no cover
+    """The steady state (5.16) of the slips (σx, σy, ϕγ, ϕψ) at the points (spx, spy), each
+    traced back along its own trajectory: the initial state (IC (5.3)) of a transient whose
+    circles are those of another ϕγ. Writes S[i] = (ux, uy, excess, |K u|/q and 1 where
+    sliding, else 0 and 0) as :func:`~patchviz.core.exact_march.march_arcs` does."""
+    for i in range(spx.shape[0]):
+        ux, uy, v, e, _, _ = _steady_point(
+            spx[i], spy[i], sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, q[i], h
+        )
+        S[i, 0] = ux
+        S[i, 1] = uy
+        S[i, 2] = e
+        if e > tol and q[i] > 0.0:
+            S[i, 3] = math.sqrt((kx * ux) ** 2 + (ky * uy) ** 2) / q[i]
+            S[i, 4] = 1.0
+        else:
+            S[i, 3] = 0.0
+            S[i, 4] = 0.0
+        vs[i] = v
+
+
+@njit(cache=True, nogil=True)
 def _steady_kernel(sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, px, py, qlim, w, h, store,
                    ux_o, uy_o, vs_o, ex_o, sig_o, dom_o, out):  # fmt: skip  # pragma: no cover
     """Forces (and with ``store`` the node fields) for each slip point of the batch. The entry
@@ -643,16 +670,17 @@ def march_spacing(grid: PatchGrid, step: float) -> float:
     return 3.0 * float(step)
 
 
-def _node_geometry(params: TyreParams, grid: PatchGrid, pg: float, h: float):
+def _node_geometry(params: TyreParams, grid: PatchGrid, pg: float, h: float, uniform: bool = False):
     """The circle family of ϕγ = ``pg`` and its interpolation to the grid nodes, with the
-    travelled distance and domain of every node; cached per (patch, grid, ϕγ, step)."""
-    key = (params.shape, float(params.a), float(params.b), grid.n_xi, grid.n_eta, float(pg), h)
+    travelled distance and domain of every node; cached per (patch, grid, ϕγ, step). With
+    ``uniform`` the arcs are sampled at steps of exactly h from the entry (the transient)."""
+    key = (params.shape, float(params.a), float(params.b), grid.n_xi, grid.n_eta, float(pg), h, uniform)
     hit = _NODE_CACHE.get(key)
     if hit is not None:
         return hit
     pge = 0.0 if abs(pg) < PHI_GAMMA_ZERO else float(pg)
     fam = exact_march.circle_family(params.shape, float(params.a), float(params.b), pge, h,
-                                    march_spacing(grid, h))  # fmt: skip
+                                    march_spacing(grid, h), uniform)  # fmt: skip
     px, py = grid.x.reshape(-1), grid.y.reshape(-1)
     if params.shape == "rectangular" or ellipse_condition(params, pge):
         # exact Σ and domains (5.30)-(5.33), (5.43); the distance to the exit is the Σ of the
@@ -889,15 +917,101 @@ def solve_exact(
 # ---------------------------------------------------------------------------------------------
 # transient (numerical route with limited friction; (5.22)-(5.26) in vanishing sliding)
 @njit(cache=True, nogil=True)
+def _traced_node(S, x, y, ql, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp, kx, ky, fk, fw, tol,
+                 a, b, rect, pk, pw):  # fmt: skip  # pragma: no cover
+    """The node (x, y) (m) at the distance S (m): its bristle traced back through the
+    time-varying velocity field (2.12) (piecewise-constant ϕγ over steps of length H of the
+    sampled program) to its entry or to s = 0, then (5.4c) integrated forward (5.22), (5.23),
+    with the friction step (``ql``: the node's friction bound, Pa). The inputs are sampled at
+    s_k = kH (σ linear, ϕγ, ϕψ piecewise constant per step). Returns (ux, uy (m), |v̄s|,
+    excess (Pa), age (m since the entry, −1 if inside since s = 0))."""
+    K = sxk.shape[0] - 1
+    # --- backwards through the steps, from S to 0
+    cx, cy = x, y
+    sc = S
+    entered = False
+    while sc > 1e-15:
+        k = int(math.floor(sc / H - 1e-9))
+        if k > K - 1:
+            k = K - 1
+        if k < 0:
+            k = 0
+        sk = k * H
+        dh = sc - sk
+        if dh <= 0.0:
+            dh = H
+            sk = sc - H
+        pgm = 0.5 * (pgk[k] + pgk[k + 1])
+        nx, ny = _advance(cx, cy, pgm, -dh)
+        if not _inside(nx, ny, a, b, rect):
+            lo = _exit_distance(cx, cy, pgm, dh, a, b, rect)
+            if lo <= 1e-9 * (a + b):  # on the inflow boundary itself (BC (5.2))
+                lo = 0.0
+            cx, cy = _advance(cx, cy, pgm, -lo)
+            sc = sc - lo
+            entered = True
+            break
+        cx, cy = nx, ny
+        sc = sk
+    if sc < 0.0:
+        sc = 0.0
+    # --- initial deflection at the start point
+    zx = 0.0
+    zy = 0.0
+    if not entered and init_mode == 1:
+        q0 = qz_at(pk, pw, cx, cy, a, b, rect)
+        zx, zy, _, _, _, _ = _steady_point(
+            cx, cy, i_sx, i_sy, i_pg, i_pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, q0, H
+        )
+    # --- forwards from sc to S
+    X, Y = cx, cy
+    vs = 0.0
+    e = -1.0
+    slid = False
+    while S - sc > 1e-15:
+        k = int(math.floor(sc / H + 1e-9))
+        if k > K - 1:
+            k = K - 1
+        nxt = (k + 1) * H
+        if nxt > S:
+            nxt = S
+        hs = nxt - sc
+        if hs <= 1e-15:
+            sc = nxt
+            continue
+        t0 = (sc - k * H) / H
+        t1 = (nxt - k * H) / H
+        pgm = 0.5 * (pgk[k] + pgk[k + 1])
+        ppm = 0.5 * (ppk[k] + ppk[k + 1])
+        sx0 = sxk[k] + t0 * (sxk[k + 1] - sxk[k])
+        sy0 = syk[k] + t0 * (syk[k + 1] - syk[k])
+        sx1 = sxk[k] + t1 * (sxk[k + 1] - sxk[k])
+        sy1 = syk[k] + t1 * (syk[k + 1] - syk[k])
+        ph = pgm + ppm
+        Xn, Yn = _advance(X, Y, pgm, hs)
+        c = math.cos(ppm * hs)
+        s = math.sin(ppm * hs)
+        tx = zx + 0.5 * hs * (sx0 - ph * Y)
+        ty = zy + 0.5 * hs * (sy0 + ph * X)
+        rx = c * tx - s * ty + 0.5 * hs * (sx1 - ph * Yn)
+        ry = s * tx + c * ty + 0.5 * hs * (sy1 + ph * Xn)
+        last = S - nxt <= 1e-15
+        q = ql if last else qz_at(pk, pw, Xn, Yn, a, b, rect)
+        zx, zy, e, slid = _friction(fk, fw, rx, ry, q, kx, ky, hs, tol, slid)
+        vs = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs
+        X, Y = Xn, Yn
+        sc = nxt
+    if not entered and init_mode == 0 and S <= 1e-15:
+        e = -1.0
+    return zx, zy, vs, e, (S - sc if entered else -1.0)
+
+
+@njit(cache=True, nogil=True)
 def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp, kx, ky, fk,
                       fw, tol, a, b, rect, pk, pw, px, py, qlim, w, store, ux_o, uy_o, vs_o, ex_o, sig_o,
-                      out):  # fmt: skip
-    """For each output distance S and node: trace the bristle back through the time-varying
-    velocity field (2.12) (piecewise-constant ϕγ over steps of length H of the sampled program)
-    to its entry or to s = 0, then integrate (5.4c) forward (5.22), (5.23), with the friction
-    step. The inputs are sampled at s_k = kH (σ linear, ϕγ, ϕψ piecewise constant per step)."""
+                      out):  # fmt: skip  # pragma: no cover
+    """For each output distance S and node: :func:`_traced_node` (the reference route)."""
     nn = px.shape[0]
-    K = sxk.shape[0] - 1
     for m in range(s_out.shape[0]):
         S = s_out[m]
         fx = 0.0
@@ -905,83 +1019,10 @@ def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg,
         mz = 0.0
         ad = 0.0
         for i in range(nn):
-            # --- backwards through the steps, from S to 0
-            cx, cy = px[i], py[i]
-            sc = S
-            entered = False
-            while sc > 1e-15:
-                k = int(math.floor(sc / H - 1e-9))
-                if k > K - 1:
-                    k = K - 1
-                if k < 0:
-                    k = 0
-                sk = k * H
-                dh = sc - sk
-                if dh <= 0.0:
-                    dh = H
-                    sk = sc - H
-                pgm = 0.5 * (pgk[k] + pgk[k + 1])
-                nx, ny = _advance(cx, cy, pgm, -dh)
-                if not _inside(nx, ny, a, b, rect):
-                    lo = _exit_distance(cx, cy, pgm, dh, a, b, rect)
-                    if lo <= 1e-9 * (a + b):  # on the inflow boundary itself (BC (5.2))
-                        lo = 0.0
-                    cx, cy = _advance(cx, cy, pgm, -lo)
-                    sc = sc - lo
-                    entered = True
-                    break
-                cx, cy = nx, ny
-                sc = sk
-            if sc < 0.0:
-                sc = 0.0
-            # --- initial deflection at the start point
-            zx = 0.0
-            zy = 0.0
-            if not entered and init_mode == 1:
-                q0 = qz_at(pk, pw, cx, cy, a, b, rect)
-                zx, zy, _, _, _, _ = _steady_point(
-                    cx, cy, i_sx, i_sy, i_pg, i_pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, q0, H
-                )
-            # --- forwards from sc to S
-            X, Y = cx, cy
-            vs = 0.0
-            e = -1.0
-            slid = False
-            while S - sc > 1e-15:
-                k = int(math.floor(sc / H + 1e-9))
-                if k > K - 1:
-                    k = K - 1
-                nxt = (k + 1) * H
-                if nxt > S:
-                    nxt = S
-                hs = nxt - sc
-                if hs <= 1e-15:
-                    sc = nxt
-                    continue
-                t0 = (sc - k * H) / H
-                t1 = (nxt - k * H) / H
-                pgm = 0.5 * (pgk[k] + pgk[k + 1])
-                ppm = 0.5 * (ppk[k] + ppk[k + 1])
-                sx0 = sxk[k] + t0 * (sxk[k + 1] - sxk[k])
-                sy0 = syk[k] + t0 * (syk[k + 1] - syk[k])
-                sx1 = sxk[k] + t1 * (sxk[k + 1] - sxk[k])
-                sy1 = syk[k] + t1 * (syk[k + 1] - syk[k])
-                ph = pgm + ppm
-                Xn, Yn = _advance(X, Y, pgm, hs)
-                c = math.cos(ppm * hs)
-                s = math.sin(ppm * hs)
-                tx = zx + 0.5 * hs * (sx0 - ph * Y)
-                ty = zy + 0.5 * hs * (sy0 + ph * X)
-                rx = c * tx - s * ty + 0.5 * hs * (sx1 - ph * Yn)
-                ry = s * tx + c * ty + 0.5 * hs * (sy1 + ph * Xn)
-                last = S - nxt <= 1e-15
-                q = qlim[i] if last else qz_at(pk, pw, Xn, Yn, a, b, rect)
-                zx, zy, e, slid = _friction(fk, fw, rx, ry, q, kx, ky, hs, tol, slid)
-                vs = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs
-                X, Y = Xn, Yn
-                sc = nxt
-            if not entered and init_mode == 0 and S <= 1e-15:
-                e = -1.0
+            zx, zy, vs, e, age = _traced_node(
+                S, px[i], py[i], qlim[i], H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp, kx, ky,
+                fk, fw, tol, a, b, rect, pk, pw,
+            )  # fmt: skip
             qx = kx * zx
             qy = ky * zy
             fx += w[i] * qx
@@ -994,11 +1035,166 @@ def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg,
                 uy_o[m, i] = zy
                 vs_o[m, i] = vs
                 ex_o[m, i] = e
-                sig_o[m, i] = S - sc if entered else -1.0
+                sig_o[m, i] = age
         out[m, 0] = fx
         out[m, 1] = fy
         out[m, 2] = mz
         out[m, 3] = ad
+
+
+@njit(cache=True, nogil=True)
+def _transient_march(
+    s_out, H, sxk, syk, ppk, pg, smp_first, s_in, s_out_arc, spx, spy, q, kx, ky, fk, fw, tol, mu_inf, mu_s,
+    first, nstep, arc_len, wc, travel, length, qlim, w, px, py, S_init, vs_init, store, ux_o, uy_o, vs_o,
+    ex_o, out, pgk, init_mode, i_sx, i_sy, i_pg, i_pp, a, b, rect, pk, pw, traced,
+):  # fmt: skip  # pragma: no cover
+    """The transient (5.22)-(5.26) with constant ϕγ on the arcs of a uniform family: the state
+    of every sample marched once per step H (:func:`~patchviz.core.exact_march.arc_step`, O(1)
+    per sample and step) from ``S_init``; an output distance between two steps gets a partial
+    step from the one before. At every output the samples are interpolated to the nodes
+    (:func:`~patchviz.core.exact_march.transient_weights`) and corrected by (I − J) δx for the
+    offset δx of the interpolated sample positions from the node, with J as in
+    :func:`~patchviz.core.exact_march.arc_step` (0 in the steady part, the rotation by
+    ∫ϕψ ds − ϕγ s in the part inside since s = 0 when that started undeformed) and, as in
+    :func:`~patchviz.core.exact_march.to_nodes`, a sliding node is put on its own friction
+    limit; the few nodes whose stencil would reach beyond an exit (where the travelling edge
+    (5.19) meets the trailing edge) are traced on their own (:func:`_traced_node`);
+    ``traced[m]`` counts them. ``out[m]`` = (Fx, Fy, Mz, adhesion area) by (2.24a), (2.24b);
+    node fields with ``store``. At s = 0 the excess is reported as −1, as by the traced route."""
+    ns = spx.shape[0]
+    K = sxk.shape[0] - 1
+    A = S_init.copy()
+    B = np.empty_like(A)
+    T = np.empty_like(A)
+    vA = vs_init.copy()
+    vB = np.empty(ns)
+    vT = np.empty(ns)
+    nn = first.shape[0]
+    idx = np.empty((nn, 2 * first.shape[1]), dtype=np.int64)
+    wt = np.empty((nn, 2 * first.shape[1]))
+    offx = np.empty(nn)
+    offy = np.empty(nn)
+    ext = np.zeros(nn, dtype=np.bool_)
+    k = 0
+    psi = 0.0  # ∫ϕψ ds up to s_k
+    for mo in range(s_out.shape[0]):
+        S = s_out[mo]
+        u = S / H
+        kk = int(round(u))
+        dh = 0.0
+        if abs(u - kk) > 1e-7:
+            kk = int(math.floor(u))
+            dh = S - kk * H
+        if kk >= K:
+            kk = K
+            dh = 0.0
+        while k < kk:
+            thp = psi - pg * k * H if init_mode == 0 else 0.0
+            exact_march.arc_step(
+                smp_first, s_in, s_out_arc, H, spx, spy, q, pg, 0.5 * (ppk[k] + ppk[k + 1]), sxk[k], syk[k],
+                sxk[k + 1], syk[k + 1], H, kx, ky, fk, fw, tol, A, B, vB, k * H, thp,
+            )  # fmt: skip
+            A, B = B, A
+            vA, vB = vB, vA
+            psi += 0.5 * (ppk[k] + ppk[k + 1]) * H
+            k += 1
+        thp = psi - pg * k * H if init_mode == 0 else 0.0
+        if dh > 0.0:
+            exact_march.arc_step(
+                smp_first, s_in, s_out_arc, H, spx, spy, q, pg, 0.5 * (ppk[k] + ppk[k + 1]), sxk[k], syk[k],
+                sxk[k + 1], syk[k + 1], dh, kx, ky, fk, fw, tol, A, T, vT, k * H, thp,
+            )  # fmt: skip
+            St = T
+            vt = vT
+        else:
+            St = A
+            vt = vA
+        exact_march.transient_weights(
+            S, H, first, nstep, arc_len, wc, travel, length, spx, spy, px, py, idx, wt, offx, offy, ext
+        )
+        fx = 0.0
+        fy = 0.0
+        mz = 0.0
+        ad = 0.0
+        thn = thp + (0.5 * (ppk[k] + ppk[k + 1]) - pg) * dh if init_mode == 0 and k < K else thp
+        cn = math.cos(thn)
+        sn = math.sin(thn)
+        nt = 0
+        for i in range(nn):
+            if ext[i]:
+                zx, zy, v, e, _ = _traced_node(
+                    S, px[i], py[i], qlim[i], H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp, kx,
+                    ky, fk, fw, tol, a, b, rect, pk, pw,
+                )  # fmt: skip
+                nt += 1
+                qx = kx * zx
+                qy = ky * zy
+                fx += w[i] * qx
+                fy += w[i] * qy
+                mz += w[i] * (px[i] * qy - py[i] * qx)
+                if e <= tol:
+                    ad += w[i]
+                if store:
+                    ux_o[mo, i] = zx
+                    uy_o[mo, i] = zy
+                    ex_o[mo, i] = e
+                    vs_o[mo, i] = v
+                continue
+            zx = offx[i]
+            zy = offy[i]
+            if travel[i] >= S and init_mode == 0:  # inside since s = 0: ζ + x holds Rϕψ(s) x(0) (5.24)
+                zx -= cn * offx[i] - sn * offy[i]
+                zy -= sn * offx[i] + cn * offy[i]
+            e = 0.0
+            rs = 0.0
+            rw = 0.0
+            v = 0.0
+            for c in range(idx.shape[1]):
+                j = idx[i, c]
+                cw = wt[i, c]
+                zx += cw * St[j, 0]
+                zy += cw * St[j, 1]
+                e += cw * St[j, 2]
+                rs += abs(cw) * St[j, 3]
+                rw += abs(cw) * St[j, 4]
+                v += cw * vt[j]
+            if mu_inf:
+                e = -1.0
+            else:
+                qn = qlim[i]
+                nrm = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2)
+                if e > tol:  # sliding: on the node's own limit
+                    lim = (rs / rw if rw > 1e-12 else mu_s) * qn
+                    if lim <= 0.0 or nrm == 0.0:
+                        zx = 0.0
+                        zy = 0.0
+                    else:
+                        zx *= lim / nrm
+                        zy *= lim / nrm
+                elif nrm > mu_s * qn:  # adhesion never beyond the limit of adhesion
+                    f = mu_s * qn / nrm if qn > 0.0 else 0.0
+                    zx *= f
+                    zy *= f
+            if S <= 1e-15:
+                e = -1.0
+                v = 0.0
+            qx = kx * zx
+            qy = ky * zy
+            fx += w[i] * qx
+            fy += w[i] * qy
+            mz += w[i] * (px[i] * qy - py[i] * qx)
+            if e <= tol:
+                ad += w[i]
+            if store:
+                ux_o[mo, i] = zx
+                uy_o[mo, i] = zy
+                ex_o[mo, i] = e
+                vs_o[mo, i] = v if v > 0.0 else 0.0
+        out[mo, 0] = fx
+        out[mo, 1] = fy
+        out[mo, 2] = mz
+        out[mo, 3] = ad
+        traced[mo] = nt
 
 
 @dataclass(frozen=True, eq=False)
@@ -1113,12 +1309,22 @@ def solve_exact_transient(
     initial: Any = "undeformed",
     fields: bool = True,
     Vr: float | None = None,
+    route: str = "auto",
 ) -> ExactTransientResult:
     """Transient of the exact theory for slips given against s (linear between ``s_knots``, m;
     held after the last knot), from the undeformed tyre or, with ``initial = ("steady", (σx, σy,
     ϕγ, ϕψ))``, from the steady state of other slips. Rigid carcass (Ch. 5). Vanishing sliding
     reproduces (5.22)-(5.26); limited friction adds the return mapping at every step.
-    ``n_out`` output distances on [0, distance]; the program is sampled with the grid's step."""
+    ``n_out`` output distances on [0, distance]; the program is sampled with the grid's step H
+    (σ linear, ϕγ and ϕψ constant over each step).
+
+    ``route``: "march" carries the state along the circles about Cγ, which for a constant ϕγ
+    are the characteristics (5.22), (5.23): every sample of the uniform circle family of
+    :mod:`patchviz.core.exact_march` takes one step of (5.4c) per H from the sample behind it,
+    O(1) work per sample and step, and the samples are interpolated to the nodes at the
+    outputs; "traced" retraces every node to its entry or to s = 0 at every output (O(n) per
+    node and output; :func:`solve_exact_transient_traced`, the reference); "auto" (default)
+    marches when ϕγ is constant over the run and traces otherwise."""
     if grid is None:
         grid = make_grid(params, n_xi, n_eta)
     if params.Cx is not None:
@@ -1165,6 +1371,14 @@ def solve_exact_transient(
             f"{int(n_out) * grid.x.size} node values per field; valid range: n_out * nodes <= "
             f"{MAX_STORED_VALUES} (n_out <= {MAX_STORED_VALUES // grid.x.size} on this grid)"
         )
+    if route not in ("auto", "march", "traced"):
+        raise ValueError(f"route = {route!r} is not valid; valid values: auto, march, traced")
+    constant_pg = bool(np.all(prog[2] == prog[2][0]))
+    if route == "march" and not constant_pg:
+        raise ValueError(
+            "route = 'march' needs a constant camber spin phi_gamma over the run (its circles are the "
+            "characteristics); valid: a constant phi_gamma, or route = 'auto' / 'traced'"
+        )
     s_out = np.linspace(0.0, d, int(n_out))
     px = np.ascontiguousarray(grid.x.reshape(-1))
     py = np.ascontiguousarray(grid.y.reshape(-1))
@@ -1176,12 +1390,52 @@ def solve_exact_transient(
         ux, uy, vs, ex, sig = (np.empty((n, px.size)) for _ in range(5))
     else:
         ux = uy = vs = ex = sig = np.empty((1, 1))
-    _transient_kernel(
-        s_out, H, prog[0], prog[1], prog[2], prog[3], init_mode, *init, float(params.kx), float(params.ky),
-        *friction_face(params, Vr), adhesion_tolerance(params), float(params.a), float(params.b),
-        params.shape == "rectangular", *pressure_face(params), px, py, qlim, w, bool(fields),
-        ux, uy, vs, ex, sig, out,
-    )  # fmt: skip
+    face = friction_face(params, Vr)
+    tol = adhesion_tolerance(params)
+    rect = params.shape == "rectangular"
+    a, b = float(params.a), float(params.b)
+    pk, pw = pressure_face(params)
+    if route == "traced" or not constant_pg:
+        _transient_kernel(
+            s_out, H, prog[0], prog[1], prog[2], prog[3], init_mode, *init, float(params.kx),
+            float(params.ky), *face, tol, a, b, rect, pk, pw, px, py, qlim, w, bool(fields), ux, uy, vs, ex,
+            sig, out,
+        )  # fmt: skip
+    else:
+        pg = float(prog[2][0])
+        if int(n_out) - 1 <= K:  # steps that land on every output: the travelling edge Σ = s
+            K = (int(n_out) - 1) * math.ceil(K / (int(n_out) - 1))  # (5.19) is then on the samples
+            H = d / K
+            sk = np.arange(K + 1) * H
+            prog = [np.ascontiguousarray(np.interp(sk, knots, v)) for v in vals]
+        fam, nm, _ = _node_geometry(params, grid, pg, H, uniform=True)
+        pge = fam.pg
+        q = exact_march.sample_pressure(fam, pk, pw, a, b, rect)
+        ns = fam.n_samples
+        S0 = np.zeros((ns, exact_march.NS))
+        S0[:, 2] = -1.0
+        v0 = np.zeros(ns)
+        kx, ky = float(params.kx), float(params.ky)
+        if init_mode == 1:
+            if init[2] == pg:  # the same circles: the steady march along them
+                exact_march.march_arcs(
+                    fam.smp_first, fam.s_in, fam.s_out, fam.arc_h, fam.px, fam.py, q, init[0], init[1], pge,
+                    init[3], kx, ky, *face, tol, S0, v0, True,
+                )  # fmt: skip
+            else:  # other circles: each sample's own steady state (traced once)
+                _steady_samples(fam.px, fam.py, q, *init, kx, ky, *face, tol, a, b, rect, pk, pw, H, S0, v0)
+        fk, fw = face
+        mu_inf = fk == 0 and math.isinf(float(fw[0]))
+        traced = np.zeros(n, dtype=np.int64)
+        _transient_march(
+            s_out, H, prog[0], prog[1], prog[3], pge, fam.smp_first, fam.s_in, fam.s_out, fam.px, fam.py, q,
+            kx, ky, fk, fw, tol, mu_inf, float(params.friction.mu_static), nm.first, nm.nstep, nm.arc_len,
+            nm.wc, np.ascontiguousarray(nm.travel, dtype=float), nm.length, qlim, w, px, py, S0, v0,
+            bool(fields), ux, uy, vs, ex, out, prog[2], init_mode, *init, a, b, rect, pk, pw, traced,
+        )  # fmt: skip
+        if fields:
+            trav = np.asarray(nm.travel, dtype=float)[None, :]
+            sig[:] = np.where(trav < s_out[:, None], trav, -1.0)
     area = float(w.sum())
     gs = (n,) + grid.shape
     sx_o, sy_o, pg_o, pp_o = (np.interp(s_out, knots, v) for v in vals)
@@ -1200,3 +1454,21 @@ def solve_exact_transient(
         if not np.all(np.isfinite(getattr(res, k))):
             raise ValueError(f"the exact transient gave non-finite {k}; check the inputs")
     return res
+
+
+def solve_exact_transient_traced(
+    params: TyreParams,
+    s_knots: Any,
+    sigma_x: Any,
+    sigma_y: Any,
+    phi_gamma: Any,
+    phi_psi: Any,
+    distance: float,
+    **kwargs: Any,
+) -> ExactTransientResult:
+    """The transient of :func:`solve_exact_transient` with every node retraced through the
+    time-varying velocity field (2.12) to its entry or to s = 0 at every output and (5.4c)
+    integrated forward along that path (5.22), (5.23): the reference route, O(n) steps per node
+    and output, which the march along the circles is checked against."""
+    return solve_exact_transient(params, s_knots, sigma_x, sigma_y, phi_gamma, phi_psi, distance,
+                                 route="traced", **kwargs)  # fmt: skip

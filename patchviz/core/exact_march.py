@@ -25,8 +25,11 @@ only. So instead of retracing each node's circle (O(n) work per node), the route
 The cost is one march step per sample (about as many samples as nodes) and four samples per
 node, and the geometry (circles, arcs, interpolation weights) depends on ϕγ and the grid only,
 so a Gough curve builds it once. For a transient with a constant ϕγ the same circles are the
-characteristics (5.22), (5.23): the bristles on an arc shift by one sample per step H, so
-the state is carried from sample to sample (O(1) per sample and step). Units: SI (m, Pa, 1/m).
+characteristics (5.22), (5.23): sampled at steps of exactly H from the entry, the bristles on an
+arc shift by one sample per step H, so the state is carried from sample to sample (O(1) per
+sample and step, :func:`arc_step`); at the outputs :func:`transient_weights` maps the nodes so
+that the travelling edge (5.19), where the field has a kink, lies on the samples of every circle.
+Units: SI (m, Pa, 1/m).
 """
 
 from __future__ import annotations
@@ -330,6 +333,13 @@ class NodeMap:
     travel: np.ndarray
     x0: np.ndarray
     y0: np.ndarray
+    # the stencil itself, per point and circle (n, 4): first sample and number of steps of the
+    # circle's arc, the arc's length (m) and the cubic weight in τ; the point's own arc length
+    first: np.ndarray | None = None
+    nstep: np.ndarray | None = None
+    arc_len: np.ndarray | None = None
+    wc: np.ndarray | None = None
+    length: np.ndarray | None = None
 
 
 def node_map(
@@ -399,6 +409,7 @@ def node_map(
     )
     idx = np.empty((x.size, 2 * len(stencil)), dtype=np.int64)
     wt = np.empty((x.size, 2 * len(stencil)))
+    cols = np.empty((4, len(stencil), x.size))
     for col, (circ, wc) in enumerate(stencil):
         arc = fam.arc_first[circ] + best
         L = fam.s_out[arc] - fam.s_in[arc]
@@ -413,11 +424,14 @@ def node_map(
         idx[:, 2 * col + 1] = first + m + 1
         wt[:, 2 * col] = wc * (1.0 - f)
         wt[:, 2 * col + 1] = wc * f
+        cols[:, col] = first, nstep, L, wc
     if travel is None:  # the entry points (for the domains) from the interpolated arcs
         x0, y0 = _advance(np.zeros(x.size), lab, pg, si)
     else:  # known to the caller
         x0 = y0 = np.empty(0)
-    return NodeMap(idx, wt, sig, x0, y0)
+    st = [np.ascontiguousarray(c.T) for c in cols]
+    return NodeMap(idx, wt, sig, x0, y0, st[0].astype(np.int64), st[1].astype(np.int64), st[2], st[3],
+                   np.ascontiguousarray(Ln, dtype=float))  # fmt: skip
 
 
 def sample_pressure(fam: CircleFamily, pk: int, pw: np.ndarray, a: float, b: float, rect: bool) -> np.ndarray:
@@ -609,3 +623,210 @@ def steady_batch(sel, sx, sy, pg, pp, smp_first, s_in, s_out, arc_h, spx, spy, q
         out[ib, 1] = fy
         out[ib, 2] = mz
         out[ib, 3] = ad
+
+
+# ---------------------------------------------------------------------------------------------
+# the transient along the arcs (constant ϕγ: the circles are the characteristics (5.22), (5.23))
+@njit(cache=True, nogil=True, inline="always")
+def _back_coef(pg, h):  # pragma: no cover
+    """Coefficients of the exact kinematic step of length −h (5.8b), (5.9a) with constant ϕγ:
+    the point h back of (x, y) is (c x + s y + g1, −s x + c y + g2)."""
+    th = -pg * h
+    c = math.cos(th)
+    s = math.sin(th)
+    if abs(th) < 1e-4:
+        f1 = 1.0 - th * th / 6.0
+        f2 = th / 2.0 - th * th * th / 24.0
+    else:
+        f1 = s / th
+        f2 = (1.0 - c) / th
+    return c, s, h * f1, -h * f2
+
+
+@njit(cache=True, nogil=True)
+def arc_step(
+    smp_first,
+    s_in,
+    s_out,
+    H,
+    px,
+    py,
+    q,
+    pg,
+    pp,
+    sxa,
+    sya,
+    sxb,
+    syb,
+    dh,
+    kx,
+    ky,
+    fk,
+    fw,
+    tol,
+    S0,
+    S1,
+    vs,
+    sk,
+    th_plus,
+):  # pragma: no cover
+    """One step of the transient on the arcs of a uniform family (samples at s_in + jH and the
+    exit), from the state ``S0`` at s_k to ``S1`` at s_k + dh (0 < dh <= H), σ linear from
+    (sxa, sya) at s_k to (sxb, syb) at s_k + H, ϕψ constant over the step.
+
+    The bristle at sample j at the end of the step was dh further back along its arc at s_k
+    (the arcs are the characteristics (5.22), (5.23)): for dh = H that is sample j − 1 itself;
+    otherwise its state is interpolated linearly along the arc and corrected by (I − J) δx for
+    the offset δx of the interpolated position from the true one: ζ + x is smooth along an arc
+    in the steady part (5.16) (J = 0), and in the part inside since s = 0 (beyond ``sk`` = s_k)
+    it holds the start position rotated, ζ + x = ... + Rϕψ(s) x(0) (5.24), whence J = R(θ)
+    with θ = ``th_plus`` (∫ϕψ ds − ϕγ s; 0 when the initial state is itself a steady state),
+    so that the curvature of the path adds no error. A bristle that
+    entered during the step starts from ζ = 0 at the entry (BC (5.2)). Then one step of (5.4c)
+    by the exponential trapezoid rule and the friction law's return mapping, as in
+    :func:`march_arcs` (also at a zero-pressure exit)."""
+    ph = pg + pp
+    t1 = dh / H
+    sx1 = sxa + t1 * (sxb - sxa)
+    sy1 = sya + t1 * (syb - sya)
+    cr = math.cos(pp * dh)
+    sr = math.sin(pp * dh)
+    bc, bs, g1, g2 = _back_coef(pg, dh)
+    full = dh == H
+    for k in range(smp_first.shape[0] - 1):
+        i0 = smp_first[k]
+        i1 = smp_first[k + 1]
+        n = i1 - i0 - 1
+        L = s_out[k] - s_in[k]
+        S1[i0, 0] = 0.0
+        S1[i0, 1] = 0.0
+        S1[i0, 2] = -1.0
+        S1[i0, 3] = 0.0
+        S1[i0, 4] = 0.0
+        vs[i0] = 0.0
+        for i in range(i0 + 1, i1):
+            j = i - i0
+            p = j * H if j < n else L
+            src = p - dh
+            if src < 0.0:  # entered during the step: ζ = 0 at the entry (BC (5.2))
+                hs = p
+                t0 = (dh - p) / H
+                sx0 = sxa + t0 * (sxb - sxa)
+                sy0 = sya + t0 * (syb - sya)
+                c2 = math.cos(pp * hs)
+                s2 = math.sin(pp * hs)
+                zx = 0.0
+                zy = 0.0
+                X0 = px[i0]
+                Y0 = py[i0]
+                sl = False
+            else:
+                hs = dh
+                c2 = cr
+                s2 = sr
+                sx0 = sxa
+                sy0 = sya
+                if full and j < n:  # exactly the sample behind
+                    zx = S0[i - 1, 0]
+                    zy = S0[i - 1, 1]
+                    X0 = px[i - 1]
+                    Y0 = py[i - 1]
+                    sl = S0[i - 1, 4] > 0.5
+                else:
+                    X0 = bc * px[i] + bs * py[i] + g1
+                    Y0 = -bs * px[i] + bc * py[i] + g2
+                    jj = int(math.floor(src / H))
+                    if jj >= n - 1:
+                        jj = n - 1
+                        f = (src - jj * H) / max(L - jj * H, 1e-300)
+                    else:
+                        f = src / H - jj
+                    f = min(max(f, 0.0), 1.0)
+                    ia = i0 + jj
+                    ib = ia + 1
+                    dx = (1.0 - f) * px[ia] + f * px[ib] - X0
+                    dy = (1.0 - f) * py[ia] + f * py[ib] - Y0
+                    zx = (1.0 - f) * S0[ia, 0] + f * S0[ib, 0] + dx
+                    zy = (1.0 - f) * S0[ia, 1] + f * S0[ib, 1] + dy
+                    if src > sk:  # inside since s = 0
+                        cj = math.cos(th_plus)
+                        sj = math.sin(th_plus)
+                        zx -= cj * dx - sj * dy
+                        zy -= sj * dx + cj * dy
+                    sl = S0[ia if f < 0.5 else ib, 4] > 0.5
+            rx, ry = _trapezoid_step(zx, zy, X0, Y0, px[i], py[i], sx0, sy0, sx1, sy1, ph, c2, s2, hs)
+            if j == n and q[i] <= 0.0:  # zero-pressure exit: the limit from inside (march_arcs)
+                S1[i, 0] = rx
+                S1[i, 1] = ry
+                for m in range(2, NS):
+                    S1[i, m] = S1[i - 1, m]
+                vs[i] = vs[i - 1]
+                continue
+            zx, zy, e, sl = friction_step(fk, fw, rx, ry, q[i], kx, ky, hs, tol, sl)
+            S1[i, 0] = zx
+            S1[i, 1] = zy
+            S1[i, 2] = e
+            if e > tol and q[i] > 0.0:
+                S1[i, 3] = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2) / q[i]
+                S1[i, 4] = 1.0
+            else:
+                S1[i, 3] = 0.0
+                S1[i, 4] = 0.0
+            vs[i] = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs if hs > 0.0 else 0.0
+
+
+@njit(cache=True, nogil=True)
+def transient_weights(S, H, first, nstep, arc_len, wc, travel, length, spx, spy, px, py, idx, wt, offx,
+                      offy, ext):  # fmt: skip  # pragma: no cover
+    """Node weights of the transient at the distance S (m). Along each circle of a node's
+    stencil the node's travel Σ is mapped to pos = Σ + (Lc − Ln) β (Ln, Lc: the arc lengths of
+    the node and of the circle), linear in Lc so that the map stays smooth across the circles:
+    β = 0 up to the travelling edge Σ = S (5.19), which then lies on the samples of every circle
+    (S is a multiple of H) and is never interpolated across, rising linearly to β = 1 at the
+    exit (the exits fall on each other). Once S exceeds every arc of the stencil the map is the
+    steady fraction Σ/L of :func:`node_map` (β = Σ/Ln); a node whose own arc is done while a
+    neighbour's is not keeps β = 0 (extrapolated along the arc beyond a shorter circle's exit).
+    Writes ``idx``, ``wt`` (n, 8), the offsets of the interpolated sample positions from the
+    node (``offx``, ``offy``, m) and ``ext``: True where a circle of the stencil would be
+    extrapolated beyond its exit (the travelling edge meets the exits there: the node is best
+    traced on its own)."""
+    for i in range(first.shape[0]):
+        sg = travel[i]
+        Ln = length[i]
+        ox = -px[i]
+        oy = -py[i]
+        lmax = Ln
+        for c in range(first.shape[1]):
+            lmax = max(lmax, arc_len[i, c])
+        if S >= lmax:
+            beta = sg / Ln if Ln > 0.0 else 0.0
+        elif S >= Ln:
+            beta = 0.0
+        else:
+            beta = min(max((sg - S) / (Ln - S), 0.0), 1.0)
+        ext[i] = False
+        for c in range(first.shape[1]):
+            Lc = arc_len[i, c]
+            pos = sg + (Lc - Ln) * beta
+            if pos > Lc + 1e-9 * H and wc[i, c] != 0.0:
+                ext[i] = True
+            ns = nstep[i, c]
+            m = int(math.floor(pos / H))
+            if m > ns - 1:
+                m = ns - 1
+            if m < 0:
+                m = 0
+            hm = Lc - m * H if m == ns - 1 else H
+            f = (pos - m * H) / max(hm, 1e-300)
+            f = max(f, 0.0) if m == ns - 1 else min(max(f, 0.0), 1.0)
+            j = first[i, c] + m
+            idx[i, 2 * c] = j
+            idx[i, 2 * c + 1] = j + 1
+            w0 = wc[i, c] * (1.0 - f)
+            w1 = wc[i, c] * f
+            wt[i, 2 * c] = w0
+            wt[i, 2 * c + 1] = w1
+            ox += w0 * spx[j] + w1 * spx[j + 1]
+            oy += w0 * spy[j] + w1 * spy[j + 1]
+        offx[i] = ox
+        offy[i] = oy
