@@ -1316,7 +1316,9 @@ def solve_exact_transient(
     ϕγ, ϕψ))``, from the steady state of other slips. Rigid carcass (Ch. 5). Vanishing sliding
     reproduces (5.22)-(5.26); limited friction adds the return mapping at every step.
     ``n_out`` output distances on [0, distance]; the program is sampled with the grid's step H
-    (σ linear, ϕγ and ϕψ constant over each step).
+    (σ linear, ϕγ and ϕψ constant over each step). The march shortens H so that every output
+    falls on a step while there are fewer outputs than steps (the travelling edge (5.19) then
+    lies on its samples); beyond that an output takes a partial last step.
 
     ``route``: "march" carries the state along the circles about Cγ, which for a constant ϕγ
     are the characteristics (5.22), (5.23): every sample of the uniform circle family of
