@@ -434,7 +434,7 @@ def test_kernel_jacobian_is_exact():
             tread = (p.kx, p.ky, *friction_face(p), adhesion_tolerance(p))
             st = np.zeros_like(ux)
             _pass(ux, uy, bx, by, st, st.copy(), c, np.empty_like(c), bdf, *tread, *grid_args, *ints, ex, ey,
-                  True, -1, False, dm, dm, dm, dm, dm, res)  # fmt: skip
+                  True, -1, False, dm, dm, dm, dm, dm, np.zeros((1, 1)), False, res)  # fmt: skip
             return res.copy()
 
         e0, eps = (3e-5, -2e-5), 1e-9

@@ -38,7 +38,11 @@ Scheme
   δ(s + h) = S Ft(δ(s + h)) (Ft depends on δ(s + h) through ∫σ′ ds) by Newton's method with the
   exact Jacobian of the discrete forces (adhesion, return-mapping tangent and the moving split
   of the sliding cell), from a quadratic extrapolation of δ, with step halving if the residual
-  grows, in the compiled kernel (about two passes over the patch per step).
+  grows, in the compiled kernel (about two passes over the patch per step). With a law whose
+  adhesion limit depends on the bristle's state (static/kinetic, velocity), Ft(δ) jumps where a
+  bristle switches: the first passes go without step halving, and then the states are held
+  fixed (an active set) until convergence, updated from the law and iterated on if they differ
+  (:func:`_run`, docs/LAWS.md).
 * Accuracy: second order in h while the sliding direction is fixed (pure slip), first order when
   it rotates (spin, or σ′ turning under an anisotropic carcass), as for the steady solver.
 * Storage: ux, uy of the stored steps (and of the step before each); |v̄s| and the trial excess
@@ -83,7 +87,7 @@ import numpy as np
 
 from . import pressure
 from .grid import PatchGrid, make_grid, strip_loads, validate_grid
-from .laws.friction.compiled import VELOCITY, bdf2_trial, return_map2_s, unpack
+from .laws.friction.compiled import VELOCITY, bdf2_trial, return_map2_s, slide_map2_s, unpack
 from .params import TyreParams, check_finite
 from .result import Edge, Fields, outline_edges
 from .steady import adhesion_tolerance, friction_face, march
@@ -532,7 +536,7 @@ def _resolve_grid(params: TyreParams, grid: Any, n_xi: int, n_eta: int) -> Trans
 @njit(cache=True, nogil=True)
 def _pass(
     sx_, sy_, dx_, dy_, ss_, ds_, cs_, cd_, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl,
-    qz, ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, st_o, res,
+    qz, ix, iy, j0, j1, ex, ey, jac, slot, full, ux_o, uy_o, vs_o, ex_o, st_o, fz, frz, res,
 ):  # fmt: skip  # pragma: no cover
     """One step of length h: node i of dst at s + h from node i − 1 of src at s (exact transport).
 
@@ -546,16 +550,25 @@ def _pass(
     that ∫σ′ ds = ∫σ ds − (ex, ey) (1.13). res = Fx, Fy, Mz, adhesion area, and, if ``jac``,
     dFt/dδ(s + h) (row-major 2×2). When slot >= 0 the new field goes to ux_o, uy_o[slot], and
     with ``full`` also |v̄s| and the trial excess to vs_o, ex_o[slot].
+
+    ``frz`` (the active set of the compliant-carcass Newton, :func:`_run`): each bristle of dst
+    keeps the state fz (R, N) (1: sliding, 0: adhering) whatever the adhesion test says, so
+    that Ft(δ) is continuous within the iterations (the laws whose adhesion limit changes with
+    the state make it jump where a bristle switches). ds_ then holds the state taken, marked
+    2 (held sliding) or −1 (held adhering) where the law itself would switch, and res[8] counts
+    those bristles; where there are none the pass equals the free one bitwise.
     """
     nr = qz.shape[0]
     nn = qz.shape[1]
     f0, f1, f2, f3, f4 = unpack(fp)
     unlimited = fkind == 0 and math.isinf(f0)
+    speed = fkind == VELOCITY
     keep = st_o.shape[2] == nn  # a state array (not the (1, 1, 1) placeholder)
     fx = 0.0
     fy = 0.0
     mz = 0.0
     aad = 0.0
+    nmis = 0
     gxx = 0.0
     gxy = 0.0
     gyx = 0.0
@@ -641,7 +654,29 @@ def _pass(
             ux, uy, e, slg, t_xx, t_xy, t_yx, t_yy = return_map2_s(
                 fkind, f0, f1, f2, f3, f4, tx, ty, cpx, cpy, qz[j, i], kx, ky, hc, tol, slp, jac, bdf
             )
-            ds_[j, i] = 1.0 if slg else 0.0
+            held = False
+            if frz:
+                fs = fz[j, i] > 0.0
+                if fs != slg:
+                    if fs:  # held sliding: the return mapping onto the sliding bound
+                        sux, suy, ok, a_, b_, c_, d_ = slide_map2_s(
+                            fkind, f0, f1, f2, f3, f4, tx, ty, cpx, cpy, qz[j, i], kx, ky, hc, jac, bdf
+                        )
+                        if ok:
+                            ux, uy, t_xx, t_xy, t_yx, t_yy = sux, suy, a_, b_, c_, d_
+                            e = 5e-324  # > 0: sliding in the quadrature (continuous in δ)
+                            slg = True
+                            held = True
+                    else:  # held adhering
+                        ux, uy, t_xx, t_xy, t_yx, t_yy = tx, ty, 1.0, 0.0, 0.0, 1.0
+                        e = -0.0
+                        slg = False
+                        held = True
+            if held:
+                nmis += 1
+                ds_[j, i] = 2.0 if slg else -1.0
+            else:
+                ds_[j, i] = 1.0 if slg else 0.0
             if not jac:
                 t_xx = 1.0
                 t_xy = 0.0
@@ -675,7 +710,9 @@ def _pass(
                 d_qxy = kx * (t_xx * g_xy + t_xy * g_yy)
                 d_qyx = ky * (t_yx * g_xx + t_yy * g_yx)
                 d_qyy = ky * (t_yx * g_xy + t_yy * g_yy)
-                if qn > 0.0 and not unlimited:
+                if qn > 0.0 and not unlimited and not held and not (speed and e == 0.0 and not slg):
+                    # (e is fixed where a state is held, and for a re-adhering bristle of the
+                    # speed law, e = 0 whatever its trial)
                     cx = kx * qtx / qn
                     cy = ky * qty / qn
                 else:
@@ -696,8 +733,13 @@ def _pass(
                 rmz += 0.5 * hc * (t * (pm + km) + (1.0 - t) * (km + mq))
                 if jac:
                     # C = ½hc [t pq + kq + (1 − t) q], kq = pq + t (qt − pq), t = pe/(pe − e)
-                    dtx = (pe * d_ex - e * p_ex) / (den_t * den_t)
-                    dty = (pe * d_ey - e * p_ey) / (den_t * den_t)
+                    den2 = den_t * den_t
+                    if den2 > 0.0:
+                        dtx = (pe * d_ex - e * p_ex) / den2
+                        dty = (pe * d_ey - e * p_ey) / den2
+                    else:  # a held state at a node (e = ±0 or tiny there): t fixed at 0 or 1
+                        dtx = 0.0
+                        dty = 0.0
                     dtq_xx = kx * g_xx
                     dtq_xy = kx * g_xy
                     dtq_yx = ky * g_yx
@@ -746,7 +788,7 @@ def _pass(
                 ux_o[slot, j, i] = ux
                 uy_o[slot, j, i] = uy
                 if keep:
-                    st_o[slot, j, i] = ds_[j, i]
+                    st_o[slot, j, i] = 1.0 if slg else 0.0
                 if full:
                     vs_o[slot, j, i] = vs
                     ex_o[slot, j, i] = e
@@ -782,20 +824,31 @@ def _pass(
     res[5] = gxy
     res[6] = gyx
     res[7] = gyy
+    if frz:
+        res[8] = nmis
 
 
 @njit(cache=True, nogil=True)
 def _run(
     u0x, u0y, s0, c0, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull, dl, qz, IX, IY, J0, J1,
-    compliant, sxc, syc, d0x, d0y, slots, ux_o, uy_o, st_o, out, iters, maxit,
+    compliant, sxc, syc, d0x, d0y, slots, ux_o, uy_o, st_o, out, iters, maxit, stick,
 ):  # fmt: skip  # pragma: no cover
     """March all steps. out[k] = Fx, Fy, Mz, adhesion area, δx, δy at s_k (k >= 1); iters[k] =
     Newton passes of step k. Compliant carcass (4.45)-(4.49): solve δ = S Ft(δ) each step.
     The fields of the steps with slots[k] >= 0 go to ux_o, uy_o (and the sliding state to st_o
     when it has slots; |v̄s| and the excess are regenerated on demand by :func:`_pass` from the
     previous steps' fields). c0 (2, R, N): the return corrections of the initial field (read by
-    the BDF2 step when ``bdf``)."""
+    the BDF2 step when ``bdf``).
+
+    ``stick``: the law's adhesion limit depends on the bristle's state (μs to break away, μk to
+    keep sliding), so that Ft(δ) jumps where a bristle switches. The Newton then takes up to
+    ``_FREE`` passes with the states the law gives (without backtracking, which a jump defeats),
+    then holds the states of the last one fixed (an active set, :func:`_pass` with ``frz``), converges
+    on the continuous problem and adopts the states the law gives there; it iterates on when
+    they differ (at most ``_ROUNDS`` times, after which the held states stay and the step is
+    still in equilibrium, δ = S Ft(δ))."""
     dm = np.empty((1, 1, 1))
+    fz = s0.copy() if stick else np.empty((1, 1))
     ax = u0x.copy()
     ay = u0y.copy()
     bx = np.empty_like(ax)
@@ -804,7 +857,7 @@ def _run(
     sb = np.empty_like(sa)
     ca = c0.copy()
     cb = np.empty_like(ca)
-    res = np.zeros(8)
+    res = np.zeros(9)
     n = IX.shape[0]
     dx = d0x
     dy = d0y
@@ -817,7 +870,7 @@ def _run(
         if not compliant:
             _pass(ax, ay, bx, by, sa, sb, ca, cb, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi, nfull,
                   dl, qz, IX[k], IY[k], J0[k], J1[k], 0.0, 0.0, False, slot, False, ux_o, uy_o, dm, dm, st_o,
-                  res)  # fmt: skip
+                  fz, False, res)  # fmt: skip
             iters[k + 1] = 1
             Dx = 0.0
             Dy = 0.0
@@ -839,17 +892,26 @@ def _run(
             sxp = 0.0
             syp = 0.0
             it = 0
+            frz = False
+            rounds = 0
+            nbt = 0
             while True:
                 _pass(ax, ay, bx, by, sa, sb, ca, cb, bdf, kx, ky, fkind, fp, tol, h, xL, eta, width, xi,
                       nfull, dl, qz, IX[k], IY[k], J0[k], J1[k], Dx - dx, Dy - dy, True, slot, False, ux_o,
-                      uy_o, dm, dm, st_o, res)  # fmt: skip
+                      uy_o, dm, dm, st_o, fz, frz, res)  # fmt: skip
                 it += 1
+                free = stick and not frz
+                if free and it >= _FREE:  # hold the states of this pass from now on
+                    fz[:, :] = sb
+                    frz = True
+                    res[8] = 0.0
                 # residual of (2.9): R = δ − S Ft(δ); Jacobian I − S dFt/dδ
                 rx = Dx - sxc * res[0]
                 ry = Dy - syc * res[1]
                 rn = abs(rx) + abs(ry)
-                if rn > rprev * (1.0 + 1e-9) and it < maxit:
+                if rn > rprev * (1.0 + 1e-9) and it < maxit and not free and (not stick or nbt < _HALVINGS):
                     # residual grew: halve the last Newton step (backtracking)
+                    nbt += 1
                     sxp *= 0.5
                     syp *= 0.5
                     Dx = px_ + sxp
@@ -862,7 +924,23 @@ def _run(
                 det = a11 * a22 - a12 * a21
                 stx = -(a22 * rx - a12 * ry) / det
                 sty = -(-a21 * rx + a11 * ry) / det
-                if abs(stx) + abs(sty) <= tolD or it >= maxit:
+                stn = abs(stx) + abs(sty)
+                if frz and res[8] > 0.0 and it < maxit and rounds < _ROUNDS and stn <= _NEAR * tolD:
+                    # (nearly) converged with held states the law would switch: adopt the law's
+                    # states at this δ and iterate on
+                    rounds += 1
+                    _adopt(sb, fz)
+                    rprev = math.inf
+                    sxp = 0.0
+                    syp = 0.0
+                    Dx += stx
+                    Dy += sty
+                    px_ = Dx
+                    py_ = Dy
+                    continue
+                if stn <= tolD or it >= maxit:
+                    if frz and res[8] > 0.0:
+                        _settle(sb)  # the held states stay (marks cleared)
                     break
                 rprev = rn
                 px_ = Dx
@@ -900,6 +978,38 @@ def _run(
     u0y[:, :] = ay
     s0[:, :] = sa
     c0[:, :, :] = ca
+
+
+# The compliant-carcass Newton with a law whose limit depends on the state (:func:`_run`): the
+# free passes (the states the law gives) before the states are held, the active-set updates per
+# step, the Newton step (in units of the tolerance) below which the states the law gives are
+# adopted, and the step halvings per step (the law's own switches that no held state removes,
+# such as the BDF2 step's re-adhesion test, can still make the residual jump).
+_FREE = 4
+_ROUNDS = 4
+_NEAR = 1e4
+_HALVINGS = 8
+
+
+@njit(cache=True, nogil=True)
+def _adopt(ds, fz):  # pragma: no cover
+    """fz = the states the law gives (ds of a held pass: 2 / −1 where it would switch)."""
+    for j in range(ds.shape[0]):
+        for i in range(ds.shape[1]):
+            v = ds[j, i]
+            fz[j, i] = 0.0 if v == 2.0 else (1.0 if v == -1.0 else v)
+
+
+@njit(cache=True, nogil=True)
+def _settle(ds):  # pragma: no cover
+    """ds = the states taken (1 sliding, 0 adhering), the marks of a held pass cleared."""
+    for j in range(ds.shape[0]):
+        for i in range(ds.shape[1]):
+            v = ds[j, i]
+            if v == 2.0:
+                ds[j, i] = 1.0
+            elif v == -1.0:
+                ds[j, i] = 0.0
 
 
 # ============================================================================ initial conditions
@@ -966,6 +1076,17 @@ def _const_integrals(h: float, sx: float, sy: float, ph: float) -> tuple[float, 
 
 
 _NO_STATE = np.zeros((1, 1, 1))
+_NO_HELD = np.zeros((1, 1))
+
+
+def _holds(fkind: int, fp: np.ndarray) -> bool:
+    """The law's adhesion limit changes with the bristle's state (μs > μk): the compliant
+    Newton holds the states during its iterations (:func:`_run`)."""
+    if fkind == 1:
+        return bool(fp[0] > fp[1])
+    if fkind == VELOCITY:
+        return bool(fp[0] > fp[1] and math.isfinite(fp[2]))
+    return False
 
 
 def _rotating(params: TyreParams, ph: np.ndarray, sig: np.ndarray | None = None) -> bool:
@@ -1001,7 +1122,7 @@ def _steady_state(
           float(params.ky), *friction_face(params, Vr), adhesion_tolerance(params), grid.h, grid.xL,
           grid.eta, grid.width, grid.xi, grid.n_full, grid.partial, grid.qz_march,
           *_const_integrals(grid.h, sx, sy, ph), 0.0, 0.0, False, 0, True, o[0], o[1], o[2], o[3],
-          _NO_STATE, res)  # fmt: skip
+          _NO_STATE, _NO_HELD, False, res)  # fmt: skip
     return o[0][0], o[1][0], o[2][0], o[3][0], res[:4].copy(), sb, cb
 
 
@@ -1202,10 +1323,14 @@ class TransientResult:
         bx, by = np.empty(g.shape), np.empty(g.shape)
         st = self.field_state[src] if self.field_state.shape[0] else np.zeros(g.shape)
         c = self._correction(step - 1)
+        face = friction_face(p, self.Vr)
+        # the states the run's Newton took (held states, :func:`_run`)
+        held = self.compliant and self.field_state.shape[0] > 0 and _holds(*face)
+        fz = self.field_state[self.field_slots[step]] if held else _NO_HELD
         _pass(self.field_ux[src], self.field_uy[src], bx, by, st, np.empty(g.shape), c, np.empty_like(c),
-              self.bdf, float(p.kx), float(p.ky), *friction_face(p, self.Vr), adhesion_tolerance(p), g.h,
-              g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march, *self._step_args(step), False, 0,
-              True, o[0], o[1], o[2], o[3], _NO_STATE, np.zeros(8))  # fmt: skip
+              self.bdf, float(p.kx), float(p.ky), *face, adhesion_tolerance(p), g.h, g.xL, g.eta, g.width,
+              g.xi, g.n_full, g.partial, g.qz_march, *self._step_args(step), False, 0, True, o[0], o[1],
+              o[2], o[3], _NO_STATE, fz, held, np.zeros(9))  # fmt: skip
         return ux, uy, o[2][0], o[3][0]
 
     def _step_args(self, step: int) -> tuple[float, ...]:
@@ -1232,8 +1357,8 @@ class TransientResult:
         _pass(self.field_ux[src], self.field_uy[src], np.empty(g.shape), np.empty(g.shape), st,
               np.empty(g.shape), c, cd, False, float(p.kx), float(p.ky), *friction_face(p, self.Vr),
               adhesion_tolerance(p), g.h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march,
-              *self._step_args(step), False, 0, False, o[0], o[1], o[2], o[3], _NO_STATE,
-              np.zeros(8))  # fmt: skip
+              *self._step_args(step), False, 0, False, o[0], o[1], o[2], o[3], _NO_STATE, _NO_HELD,
+              False, np.zeros(9))  # fmt: skip
         # u − t = (u_pass − t) + (u_stored − u_pass): the trial does not depend on the correction
         cd[0] += self.field_ux[dst] - o[0][0]
         cd[1] += self.field_uy[dst] - o[1][0]
@@ -1587,7 +1712,7 @@ def solve_transient(
         state_x, state_y, state_s, state_c, bdf, float(params.kx), float(params.ky), fkind, fp,
         adhesion_tolerance(params), h, g.xL, g.eta, g.width, g.xi, g.n_full, g.partial, g.qz_march,
         IX, IY, J0, J1, compliant, Sx, Sy, float(d0[0]), float(d0[1]), slots, uxs, uys, sts, out,
-        iters, 50,
+        iters, 50, compliant and _holds(fkind, fp),
     )  # fmt: skip
     area = float(np.where(g.valid, g.weights, 0.0).sum())
     sx_, sy_, ph_ = program.at(s)

@@ -200,7 +200,7 @@ def _rate_independent(kind, p0, p1, tx, ty, bx, by, use_b, q, kx, ky, tol, sl_pr
     return ux, uy, e, True, a, b, c, d
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _velocity(p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac):  # pragma: no cover
     """VELOCITY (isotropic tread): p = μs, μk, v_S, δ, Vr; see the module."""
     qtx = kx * tx
@@ -213,11 +213,21 @@ def _velocity(p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac):  # p
         if q <= 0.0 and e > 0.0:
             return 0.0, 0.0, e, True, 0.0, 0.0, 0.0, 0.0
         return tx, ty, e, False, 1.0, 0.0, 0.0, 1.0
+    ux, uy, ok, a, b, cc, d = _velocity_slide(p0, p1, p2, p3, p4, tx, ty, qtx, qty, qn, q, kx, ky, h, jac)
+    if not ok:  # no sliding solution: the bristle re-adheres
+        return tx, ty, -0.0, False, 1.0, 0.0, 0.0, 1.0
+    return ux, uy, e, True, a, b, cc, d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _velocity_slide(p0, p1, p2, p3, p4, tx, ty, qtx, qty, qn, q, kx, ky, h, jac):  # pragma: no cover
+    """The sliding branch of VELOCITY, whatever the adhesion test says: (ux, uy, ok, T) with
+    ok False where G(w) = 0 has no root (the bristle cannot slide)."""
     A = qn / q
     c = kx * h / (q * p4)
     w, mu, dmu = _sliding_speed(p0, p1, p2, p3, A, c)
-    if w < 0.0:  # no sliding solution: the bristle re-adheres
-        return tx, ty, -0.0, False, 1.0, 0.0, 0.0, 1.0
+    if w < 0.0:
+        return tx, ty, False, 1.0, 0.0, 0.0, 1.0
     L = q * mu
     ux, uy, a, b, cc, d = _project(tx, ty, qn, L, kx, ky, jac)
     if jac:
@@ -231,7 +241,41 @@ def _velocity(p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl_prev, jac):  # p
         b += s * nx_ * ny_
         cc += s * nx_ * ny_
         d += s * ny_ * ny_
-    return ux, uy, e, True, a, b, cc, d
+    return ux, uy, True, a, b, cc, d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def slide_map2_s(kind, p0, p1, p2, p3, p4, tx, ty, cx, cy, q, kx, ky, h, jac, bdf):  # pragma: no cover
+    """The sliding branch of :func:`return_map2_s` whatever the adhesion test (2.2a) says: the
+    return mapping onto the sliding bound L (μq for COULOMB, μk q for STATIC_KINETIC, μ(w) q for
+    VELOCITY), with the same BDF2 rule. Returns (ux, uy, ok, Txx, Txy, Tyx, Tyy); ok is False
+    where the bristle cannot slide (VELOCITY without a root of G, see :func:`_sliding_speed`).
+
+    The compliant-carcass Newton of :mod:`patchviz.core.transient` holds each bristle's state
+    fixed during the iterations of a step (an active set) and needs this branch for a bristle
+    held sliding whose trial lies inside the adhesion limit."""
+    qtx = kx * tx
+    qty = ky * ty
+    qn = math.sqrt(qtx * qtx + qty * qty)
+    if kind == VELOCITY:
+        if q <= 0.0:
+            return 0.0, 0.0, True, 0.0, 0.0, 0.0, 0.0
+        if qn <= 0.0:
+            return tx, ty, False, 1.0, 0.0, 0.0, 1.0
+        return _velocity_slide(p0, p1, p2, p3, p4, tx, ty, qtx, qty, qn, q, kx, ky, h, jac)
+    L = (p0 if kind == COULOMB else p1) * q
+    if bdf and (cx != 0.0 or cy != 0.0):
+        bx, by, _ = bdf2_trial(tx, ty, cx, cy, h)
+        gx = kx * bx
+        gy = ky * by
+        bn = math.sqrt(gx * gx + gy * gy)
+        if bn > L:
+            ux, uy, a, b, c, d = _project(bx, by, bn, L, kx, ky, jac)
+            return ux, uy, True, a, b, c, d
+    if qn <= 0.0:
+        return tx, ty, False, 1.0, 0.0, 0.0, 1.0
+    ux, uy, a, b, c, d = _project(tx, ty, qn, L, kx, ky, jac)
+    return ux, uy, True, a, b, c, d
 
 
 @njit(cache=True, nogil=True, inline="always")
