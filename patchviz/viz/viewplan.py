@@ -54,24 +54,23 @@ LONGITUDINAL_REFS = (0.0, 0.1, 0.2)  # σx or κx (-)
 
 @dataclass(frozen=True)
 class Quality:
-    """Grids (n_ξ, n_η) and points per curve of the plot sweeps. The exact theory (Ch. 5)
-    traces every node's trajectory, so it sweeps on coarser grids with fewer points."""
+    """Grids (n_ξ, n_η) and points per curve of the plot sweeps, the same for the classic and
+    the exact theory (Ch. 5), whose march along the circles costs about twice the classic march
+    on the same grid (benchmarks/RESULTS.md)."""
 
     name: str
     grid: tuple[int, int]
     n: int
-    exact_grid: tuple[int, int]
-    exact_n: int
     lateral_n: int | None = None  # points of the curves against the lateral slip (None: n)
     max_points: int = 800  # points per plot at most (thinned beyond)
 
 
-DRAG = Quality("drag", (30, 8), 81, (30, 12), 41)  # while a slider moves
-REST = Quality("rest", (60, 16), 81, (50, 16), 61)  # at rest
+DRAG = Quality("drag", (30, 8), 81)  # while a slider moves
+REST = Quality("rest", (60, 16), 81)  # at rest
 # the exports: the plots of REST with the curves against the lateral slip (and the Gough plot)
 # sampled four times finer and never thinned, so that a printed curve is smooth (the chord
 # between two points stays within 1/1000 of the axis range)
-EXPORT = Quality("export", (60, 16), 81, (50, 16), 61, lateral_n=321, max_points=4 * 321 + 2)
+EXPORT = Quality("export", (60, 16), 81, lateral_n=321, max_points=4 * 321 + 2)
 
 
 @dataclass(frozen=True)
@@ -262,7 +261,7 @@ def plot_data(
     cache = cache if cache is not None else SweepCache()
     scn = plan.scenario
     ex = plan.exact
-    grid, n = (quality.exact_grid, quality.exact_n) if ex else (quality.grid, quality.n)
+    grid, n = quality.grid, quality.n
     pscn = _grid(scn, grid)
     second = ex or plan.baseline  # the dashed reference curves: classic theory, or the book's tyre
     if ex:
