@@ -37,6 +37,7 @@ import os
 import sys
 import textwrap
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, NoReturn, TextIO
 
 from . import __version__
@@ -103,7 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     p = sub.add_parser("solve", help="solve one steady-state scenario", description="Solve one scenario.")
-    p.add_argument("scenario", metavar="SCENARIO", help="a .toml or .json scenario file, or 'default'")
+    p.add_argument("scenario", metavar="SCENARIO", help=SCENARIO_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument(
         "--set",
@@ -119,7 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1)")
     s.add_argument("--port", type=_port, default=8080, help="port (default 8080)")
     s.add_argument(
-        "--preset", metavar="SCENARIO", default="default", help="scenario to open (default: default)"
+        "--preset",
+        metavar="SCENARIO",
+        default="default",
+        help="scenario to open: a file, a shipped preset's name (e.g. fig_5_3) or 'default' (the default)",
     )
     s.add_argument(
         "--processes",
@@ -173,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
         "SVG, the scene as GLB, CSV of the fields and curves, the scenario file, and an offline HTML page "
         "(a transient plays back).",
     )
-    e.add_argument("scenario", metavar="SCENARIO", help="a .toml or .json scenario file, or 'default'")
+    e.add_argument("scenario", metavar="SCENARIO", help=SCENARIO_HELP)
     e.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     e.add_argument(
         "--formats",
@@ -277,7 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
         "scenario's brush tyre at its load (PNG and SVG, matplotlib) and write the residual table (CSV "
         "and Markdown).",
     )
-    cp.add_argument("scenario", metavar="SCENARIO", help="a .toml or .json scenario file, or 'default'")
+    cp.add_argument("scenario", metavar="SCENARIO", help=SCENARIO_HELP)
     cp.add_argument("data", metavar="DATA", help="a .csv of measurements or a .tir Magic Formula file")
     cp.add_argument("--out", default=None, metavar="DIR", help="output folder (default: compare-<DATA name>)")
     cp.add_argument("--convention", choices=("iso", "sae", "book"), default=None, help="convention of DATA")
@@ -317,11 +321,35 @@ def _fail(err: BaseException | str) -> int:
     return EXIT_USAGE
 
 
+def scenario_source(source: str) -> str:
+    """``source`` as :func:`load_scenario` takes it: a shipped preset's name (``fig_5_3`` or
+    ``fig_5_3.toml``) stands for the shipped file when no such file exists here."""
+    if source == "default" or Path(source).exists() or Path(source).parent != Path("."):
+        return source
+    from .presets import shipped_preset_dir
+
+    try:
+        shipped = shipped_preset_dir()
+    except FileNotFoundError:
+        return source
+    cand = shipped / (source if Path(source).suffix == ".toml" else f"{source}.toml")
+    if cand.is_file():
+        return str(cand)
+    if Path(source).suffix in (".toml", ".json"):
+        return source  # the loader says the file is missing
+    names = sorted(f.stem for f in shipped.glob("*.toml"))
+    raise ValueError(
+        f"scenario {source!r}: no such file and no shipped preset of that name; valid: a .toml or "
+        f".json file, 'default' or a shipped preset: {', '.join(names)}"
+    )
+
+
 def _load(source: str, overrides: Sequence[str] = ()) -> Scenario:
-    scn = load_scenario(source)
+    scn = load_scenario(scenario_source(source))
     return scn.with_overrides(list(overrides)) if overrides else scn
 
 
+SCENARIO_HELP = "a .toml or .json scenario file, a shipped preset's name (e.g. fig_5_3), or 'default'"
 _UNICODE_PROBE = "σϕμ·×"
 _UNITS = {
     "k": "N/m^3",

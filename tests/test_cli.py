@@ -38,6 +38,9 @@ FY_DEFAULT = 3000.0 * (1.0 - (2.0 / 3.0) ** 3)
 MZ_DEFAULT = -3000.0 * 0.075 * (1.0 / 3.0) * (2.0 / 3.0) ** 3
 
 
+ROOT = Path(__file__).resolve().parents[1]
+
+
 def run(capsys, *argv):
     rc = cli.main(list(argv))
     out, err = capsys.readouterr()
@@ -349,3 +352,20 @@ def test_serve_data_bad_file_exits_2_with_one_line(capsys, tmp_path):
     assert rc == 2 and err.count("\n") == 1 and "rig.csv" in err
     rc, out, err = run(capsys, "serve", "--data", str(tmp_path / "missing.tir"))
     assert rc == 2 and "missing.tir" in err
+
+
+def test_a_shipped_presets_name_stands_for_its_file(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no such file here: the shipped preset
+    rc, out, err = run(capsys, "solve", "fig_3_5", "--json")
+    assert rc == 0, err
+    by_path = json.loads(out)
+    rc, out, _ = run(capsys, "solve", str(ROOT / "presets" / "fig_3_5.toml"), "--json")
+    assert json.loads(out) == by_path
+    rc, out, _ = run(capsys, "solve", "fig_3_5.toml", "--json")
+    assert rc == 0 and json.loads(out) == by_path
+    (tmp_path / "fig_3_5.toml").write_text((ROOT / "presets" / "fig_3_6.toml").read_text(encoding="utf-8"))
+    rc, out, _ = run(capsys, "solve", "fig_3_5.toml", "--json")  # a file of that name here wins
+    assert rc == 0 and json.loads(out) != by_path
+    rc, out, err = run(capsys, "solve", "fig_9_9")
+    assert rc == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "'fig_9_9'" in err and "no shipped preset of that name" in err and "fig_3_5" in err
