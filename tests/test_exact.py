@@ -98,8 +98,10 @@ def test_ellipse_condition() -> None:
 @pytest.mark.parametrize("p", [RECT_INF, ELL_INF], ids=["rectangle", "ellipse"])
 @pytest.mark.parametrize("pg, pp", [(PG, PP), (-PG, PP), (5.0, 0.0), (0.0, 2.0), (2.0, -1.5)])
 def test_numerical_route_converges_to_the_closed_form_at_second_order(p, pg, pp) -> None:
-    """Integration along the trajectories (exponential trapezoid) against (5.16)-(5.43) on the
-    same nodes: the field error falls as h², and so does the force difference."""
+    """The march along the circles against (5.16)-(5.43) on the same nodes: its step integrates
+    (5.4c) exactly, so the field error is the interpolation's to the nodes, which falls at
+    least as h² (round-off where the nodes lie on the samples: straight rows of the rectangle),
+    and so does the force difference."""
     hs, errs, ferr = [], [], []
     for n in (24, 48, 96):
         g = make_grid(p, n, 16)
@@ -111,7 +113,7 @@ def test_numerical_route_converges_to_the_closed_form_at_second_order(p, pg, pp)
         hs.append(exact.grid_step(g))
         errs.append(np.quantile(e, 0.99))
         ferr.append(abs(float(rn.Fy - rc.Fy)) + abs(float(rn.Fx - rc.Fx)))
-    assert fitted_order(np.array(hs), np.array(errs)) > 1.8
+    assert max(errs) < 1e-13 or fitted_order(np.array(hs), np.array(errs)) > 1.8
     assert ferr[-1] < 1e-2 or fitted_order(np.array(hs), np.array(ferr)) > 1.7
 
 

@@ -700,8 +700,9 @@ def solve_exact_numerical(
     Vr: float | None = None,
 ) -> SteadyResult:
     """Steady state of the exact theory by the march along the circles about Cγ (numerical
-    route, :mod:`patchviz.core.exact_march`): each circle is marched once and interpolated to
-    the nodes, O(1) work per node.
+    route, :mod:`patchviz.core.exact_march`): each circle is marched once, by a step exact for
+    constant slips plus the return mapping of the friction law, and interpolated to the nodes,
+    O(1) work per node.
 
     Scalars or broadcastable arrays of σx, σy (-), ϕγ, ϕψ (1/m). Fields live on the nodes of the
     (ξ, η) grid of :mod:`patchviz.core.grid`; ``step`` (m, default the mean cell length) is the
@@ -744,8 +745,8 @@ def solve_exact_numerical(
         q = exact_march.sample_pressure(fam, pk, pw, a, b, rect)
         exact_march.steady_batch(
             sel, sx, sy, pg, pp, fam.smp_first, fam.s_in, fam.s_out, fam.arc_h, fam.px, fam.py, q,
-            float(params.kx), float(params.ky), fk, fw, tol, mu_inf, mu_s, nm.idx, nm.wt, qlim, w, px, py,
-            bool(fields), ux, uy, vs, ex, out,
+            float(params.kx), float(params.ky), fk, fw, tol, mu_inf, mu_s, nm.idx, nm.wt, nm.curv, qlim, w,
+            px, py, bool(fields), ux, uy, vs, ex, out,
         )  # fmt: skip
         if fields:
             sig[sel] = nm.travel

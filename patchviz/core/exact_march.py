@@ -15,18 +15,23 @@ only. So instead of retracing each node's circle (O(n) work per node), the route
    quadratic at both ends (y* − y*edge ∝ τ², which makes the square-root behaviour of the arc
    ends at a tangency smooth in τ), and samples every arc from its entry at equal steps H of
    the travelled distance;
-3. marches (5.4c) along every arc once, with the exponential trapezoid rule and the friction
-   law's return mapping at every step (as :mod:`patchviz.core.exact` did per node);
-4. interpolates to the nodes of the (ξ, η) grid: linear in τ between the two nearest circles of
+3. marches (5.4c) along every arc once, with a step that integrates it exactly for the
+   constant slips of a steady state (:func:`_exact_step`; the per-node route of
+   :mod:`patchviz.core.exact` uses the exponential trapezoid rule) and the friction law's return
+   mapping at every step; an exit where the pressure vanishes keeps the continuation of the
+   inner solution (:func:`march_arcs`);
+4. interpolates to the nodes of the (ξ, η) grid: cubic in τ over the four nearest circles of
    the node's band (never across a band edge, so the jump on C3 stays sharp) and linear along
-   each arc at the node's fraction Σ/L of its arc length; a sliding node is put back on its own
-   friction limit (the limit ratio |K u|/qz interpolated from the sliding samples).
+   each arc at the node's fraction Σ/L of its arc length, corrected for the curvature ζ'' that
+   (5.4c) gives at the node (:func:`node_map`); a sliding node is put back on its own friction
+   limit (the limit ratio |K u|/qz interpolated from the sliding samples).
 
-The cost is one march step per sample (about as many samples as nodes) and four samples per
-node, and the geometry (circles, arcs, interpolation weights) depends on ϕγ and the grid only,
-so a Gough curve builds it once. For a transient with a constant ϕγ the same circles are the
-characteristics (5.22), (5.23): the bristles on an arc shift by one sample per step H, so
-the state is carried from sample to sample (O(1) per sample and step). Units: SI (m, Pa, 1/m).
+The cost is one march step per sample (about as many samples as nodes) and eight samples per
+node (two on each of four circles), and the geometry (circles, arcs, interpolation weights)
+depends on ϕγ and the grid only, so a Gough curve builds it once. For a transient with a
+constant ϕγ the same circles are the characteristics (5.22), (5.23): the bristles on an arc
+shift by one sample per step H, so the state is carried from sample to sample (O(1) per
+sample and step). Units: SI (m, Pa, 1/m).
 """
 
 from __future__ import annotations
@@ -43,6 +48,9 @@ from .laws.pressure.compiled import qz_at
 
 MIN_CIRCLES = 4  # circles per band beyond those of the spacing, at least
 MIN_STEPS = 4  # steps per arc at least
+NARROW = 1.75  # circles in a band at least: NARROW·√(2a/H)
+EXIT_NUDGE = 1e-10  # an exit's pressure is taken this fraction of the last step inside the patch
+EXIT_ZERO = 1e-4  # an exit pressure below this fraction of the one a step before: it vanishes there
 _BISECT = 56  # bisection steps for an intersection of a circle with the boundary (to round-off)
 
 
@@ -268,8 +276,9 @@ def circle_family(
     edges = np.array(edges)
     G = 1.5  # the largest slope of the band map
     # circles in a band at least: a narrow band (P2, P3 near a corner) still gets its error
-    # (∝ n⁻⁴ of the cubic interpolation) down as h² when H is refined
-    extra = int(math.ceil(math.sqrt(2.0 * a / H))) + MIN_CIRCLES
+    # (∝ n⁻⁴ of the cubic interpolation) down as h² when H is refined; n ∝ H^(-1/2) with no
+    # constant offset, which would hold the observed order near 1.5 on practical grids
+    extra = max(MIN_CIRCLES, int(math.ceil(NARROW * math.sqrt(2.0 * a / H))))
     band_first, band_n, band_arcs, ystar_all, arcs_all = [], [], [], [], []
     for k in range(edges.size - 1):
         w = edges[k + 1] - edges[k]
@@ -321,12 +330,14 @@ def circle_family(
 @dataclass(frozen=True, eq=False)
 class NodeMap:
     """Interpolation of the samples of a :class:`CircleFamily` to points (the grid nodes): eight
-    samples ``idx`` (n, 8) with weights ``wt`` (n, 8) per point, the distance travelled since
+    samples ``idx`` (n, 8) with weights ``wt`` (n, 8) per point, the curvature coefficient
+    ``curv`` (n,), m², of the linear interpolation along the arcs, the distance travelled since
     the entry ``travel`` (m, (5.17a)) and, when the travel was not given, the entry point
     (x0, y0) (m)."""
 
     idx: np.ndarray
     wt: np.ndarray
+    curv: np.ndarray
     travel: np.ndarray
     x0: np.ndarray
     y0: np.ndarray
@@ -341,9 +352,15 @@ def node_map(
 ) -> NodeMap:
     """Weights that interpolate the family's samples to the points (x, y) (m, inside the patch):
     in the coordinates (τ, Σ/L) of the circle map: cubic in τ over the four circles of the
-    point's band nearest to it (extrapolated beyond the first and the last circle) and linear
-    along each at the point's fraction Σ/L of its own arc. ``travel`` and ``remaining``:
-    the exact distances (m) from the entry to the point and from the point to the exit where a
+    point's band nearest to it (extrapolated beyond the first and the last circle) and, along
+    each at the point's fraction Σ/L of its own arc, linear. Between two samples h apart the
+    linear interpolant at the fraction f errs by −ζ''h²f(f − 1)/2 (up to h²|ζ''|/8, ζ'' of the
+    order of ϕ: more than the march's own error); ``curv`` = Σ w_c h_c² f_c(f_c − 1)/2 over
+    the point's circles lets :func:`to_nodes` add it back with ζ'' from (5.4c) at the point,
+    which leaves O(h³) in adhesion; it is scaled by the adhering share of the point's samples
+    (ζ'' of adhesion does not hold where the bristles slide, and there the linear interpolant,
+    O(h²), is already better than the first-order march). ``travel`` and ``remaining``: the
+    exact distances (m) from the entry to the point and from the point to the exit where a
     closed form gives them (else both from the interpolated arcs of the neighbours)."""
     x = np.asarray(x, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()
@@ -399,6 +416,7 @@ def node_map(
     )
     idx = np.empty((x.size, 2 * len(stencil)), dtype=np.int64)
     wt = np.empty((x.size, 2 * len(stencil)))
+    curv = np.zeros(x.size)
     for col, (circ, wc) in enumerate(stencil):
         arc = fam.arc_first[circ] + best
         L = fam.s_out[arc] - fam.s_in[arc]
@@ -413,23 +431,35 @@ def node_map(
         idx[:, 2 * col + 1] = first + m + 1
         wt[:, 2 * col] = wc * (1.0 - f)
         wt[:, 2 * col + 1] = wc * f
+        curv += wc * hm * hm * f * (f - 1.0) / 2.0
     if travel is None:  # the entry points (for the domains) from the interpolated arcs
         x0, y0 = _advance(np.zeros(x.size), lab, pg, si)
     else:  # known to the caller
         x0 = y0 = np.empty(0)
-    return NodeMap(idx, wt, sig, x0, y0)
+    return NodeMap(idx, wt, curv, sig, x0, y0)
 
 
 def sample_pressure(fam: CircleFamily, pk: int, pw: np.ndarray, a: float, b: float, rect: bool) -> np.ndarray:
-    """The pressure law (kind, p) at the samples of ``fam``, Pa."""
-    return _sample_pressure(fam.px, fam.py, pk, pw, a, b, rect)
+    """The pressure law (kind, p) at the samples of ``fam``, Pa; at an arc's exit the limit from
+    inside (see :func:`_sample_pressure`)."""
+    return _sample_pressure(fam.px, fam.py, fam.smp_first, pk, pw, a, b, rect)
 
 
 @njit(cache=True, nogil=True)
-def _sample_pressure(px, py, pk, pw, a, b, rect):  # pragma: no cover
+def _sample_pressure(px, py, smp_first, pk, pw, a, b, rect):  # pragma: no cover
+    """The pressure at the samples. An exit sample lies on the boundary only to round-off (it is
+    reached by rotating the entry about Cγ), so the law is evaluated a fraction EXIT_NUDGE of the
+    last step inside: a law that vanishes on the boundary (3.9) then gives a pressure of the
+    order of EXIT_NUDGE times that of the sample before, whichever side round-off put the exit
+    on, and one that does not (uniform) its value on the boundary, not the 0 of outside."""
     q = np.empty(px.shape[0])
     for i in range(px.shape[0]):
         q[i] = qz_at(pk, pw, px[i], py[i], a, b, rect)
+    for k in range(smp_first.shape[0] - 1):
+        i = smp_first[k + 1] - 1
+        x = px[i] + EXIT_NUDGE * (px[i - 1] - px[i])
+        y = py[i] + EXIT_NUDGE * (py[i - 1] - py[i])
+        q[i] = qz_at(pk, pw, x, y, a, b, rect)
     return q
 
 
@@ -469,6 +499,36 @@ def _trapezoid_step(zx, zy, X0, Y0, X1, Y1, sx0, sy0, sx1, sy1, ph, c, s, hs):  
     return c * tx - s * ty + 0.5 * hs * (sx1 - ph * Y1), s * tx + c * ty + 0.5 * hs * (sy1 + ph * X1)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _exact_step(zx, zy, X0, Y0, X1, Y1, sx, sy, c, s, f1h, f2h):  # pragma: no cover
+    """(5.4c) integrated exactly over one step h of the circle from (X0, Y0) to (X1, Y1) with
+    constant σ, ϕγ, ϕψ: in complex notation (ζ, x → ζx + iζy, x + iy) the root moves as
+    dx/dς = −1 − iϕγ x (2.12) and dζ/dς = iϕψ ζ + σ + iϕ x, so w = ζ + x obeys
+    dw/dς = iϕψ w + σ − 1 whatever ϕγ, and w+ = e^{iϕψh} w + (σ − 1)(e^{iϕψh} − 1)/(iϕψ): the
+    steady solution (5.16), step by step. c, s = cos, sin ϕψh; f1h, f2h = sin(ϕψh)/ϕψ,
+    (1 − cos ϕψh)/ϕψ (h and 0 for ϕψ = 0). No truncation error: in adhesion the march is exact
+    to round-off and the nodes carry only the interpolation's error."""
+    wx = zx + X0
+    wy = zy + Y0
+    dx = sx - 1.0
+    return (c * wx - s * wy - X1 + dx * f1h - sy * f2h, s * wx + c * wy - Y1 + dx * f2h + sy * f1h)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _step_terms(pp, hs):  # pragma: no cover
+    """cos, sin ϕψh and sin(ϕψh)/ϕψ, (1 − cos ϕψh)/ϕψ without cancellation (h f1, h f2)."""
+    th = pp * hs
+    c = math.cos(th)
+    s = math.sin(th)
+    if abs(th) < 1e-4:
+        f1 = 1.0 - th * th / 6.0
+        f2 = th / 2.0 - th * th * th / 24.0
+    else:
+        f1 = s / th
+        f2 = (1.0 - c) / th
+    return c, s, hs * f1, hs * f2
+
+
 NS = 5  # per sample: ux, uy (m), excess (Pa), limit ratio |K u|/q if sliding (else 0), 1 if sliding
 
 
@@ -477,12 +537,17 @@ def march_arcs(
     smp_first, s_in, s_out, arc_h, px, py, q, sx, sy, pg, pp, kx, ky, fk, fw, tol, S, vs, store_vs
 ):  # pragma: no cover
     """Steady state along every arc of a family: ζ = 0 at the entry sample (BC (5.2)), then one
-    step of (5.4c) and the friction law per sample. Writes S[i] = (ux, uy (m), excess (Pa),
-    |K u|/q and 1 where sliding, else 0 and 0) and, with ``store_vs``, |v̄s| to ``vs``. At an
-    exit without pressure (the parabola's trailing edge) the sample keeps the trial deflection
-    and the state of the step before: the limit from inside, which the nodes interpolate (a node
-    on the edge itself gets u = 0 from its own zero pressure)."""
-    ph = pg + pp
+    step of (5.4c) (:func:`_exact_step`) and the friction law per sample. Writes S[i] = (ux, uy
+    (m), excess (Pa), |K u|/q and 1 where sliding, else 0 and 0) and, with ``store_vs``, |v̄s|
+    to ``vs``.
+
+    The exit sample stands for the limit from inside, which the nodes interpolate. Where the
+    pressure vanishes at the exit (3.9: the trailing edge; the whole boundary of the ellipse)
+    the friction law degenerates there (any finite μ makes an unloaded bristle slide to u = 0
+    however small the trial), so such an exit keeps the trial deflection and the state of the
+    step before: the continuation of the inner solution (a node on the edge itself gets u = 0
+    from its own zero pressure). "Vanishes" is decided against the pressure a step before
+    (EXIT_ZERO), never by the sign of a round-off residue."""
     for k in range(smp_first.shape[0] - 1):
         i0 = smp_first[k]
         i1 = smp_first[k + 1]
@@ -497,15 +562,13 @@ def march_arcs(
         if store_vs:
             vs[i0] = 0.0
         hs = arc_h[k]
-        c = math.cos(pp * hs)
-        s = math.sin(pp * hs)
+        c, s, f1h, f2h = _step_terms(pp, hs)
         for i in range(i0 + 1, i1):
             if i == i1 - 1:  # the last step to the exit
                 hs = (s_out[k] - s_in[k]) - (i1 - i0 - 2) * arc_h[k]
-                c = math.cos(pp * hs)
-                s = math.sin(pp * hs)
-            rx, ry = _trapezoid_step(zx, zy, px[i - 1], py[i - 1], px[i], py[i], sx, sy, sx, sy, ph, c, s, hs)
-            if i == i1 - 1 and q[i] <= 0.0:
+                c, s, f1h, f2h = _step_terms(pp, hs)
+            rx, ry = _exact_step(zx, zy, px[i - 1], py[i - 1], px[i], py[i], sx, sy, c, s, f1h, f2h)
+            if i == i1 - 1 and q[i] <= EXIT_ZERO * q[i - 1]:
                 S[i, 0] = rx
                 S[i, 1] = ry
                 for j in range(2, NS):
@@ -529,16 +592,23 @@ def march_arcs(
 
 @njit(cache=True, nogil=True)
 def to_nodes(
-    idx, wt, S, vs_s, qlim, w, px, py, kx, ky, tol, mu_inf, mu_s, store, ux, uy, ex, vs
+    idx, wt, curv, S, vs_s, sx, sy, pg, pp, qlim, w, px, py, kx, ky, tol, mu_inf, mu_s, store, ux, uy, ex, vs
 ):  # pragma: no cover
-    """Interpolate the samples to the nodes, put the sliding nodes on their own friction limit
-    (the interpolated limit ratio of the sliding samples times the node's pressure), and sum
-    the forces (2.24a), (2.24b) with the node weights ``w``. Returns (Fx, Fy, Mz, adhesion
-    area)."""
+    """Interpolate the samples to the nodes (linear along the arcs, with the curvature
+    correction ``curv`` ζ'' of :func:`node_map` in the adhering share of the stencil), put the
+    sliding nodes on their own friction limit (the interpolated limit ratio of the sliding
+    samples times the node's pressure), and sum the forces (2.24a), (2.24b) with the node
+    weights ``w``. Returns (Fx, Fy, Mz, adhesion area).
+
+    ζ'' along the trajectory where the bristle adheres, from (5.4c) and (2.12) (complex
+    notation, ϕ = ϕγ + ϕψ): ζ'' = iϕψ ζ' + iϕ x' = −ϕψ² ζ + iϕψ σ − iϕ + ϕ(ϕγ − ϕψ) x."""
     fx = 0.0
     fy = 0.0
     mz = 0.0
     ad = 0.0
+    ph = pg + pp
+    p2 = pp * pp
+    cx = ph * (pg - pp)
     ns = idx.shape[1]
     for i in range(idx.shape[0]):
         zx = 0.0
@@ -554,6 +624,12 @@ def to_nodes(
             e += c * S[j, 2]
             rs += abs(c) * S[j, 3]  # |weights|: a mean of the sliding samples' ratios
             rw += abs(c) * S[j, 4]
+        # the curvature correction g ζ'' (one multiply-add on the interpolated ζ), with ζ'' of
+        # adhesion: in the share of the stencil that adheres (none where it all slides)
+        g = curv[i] * max(0.0, 1.0 - rw)
+        m = 1.0 - p2 * g
+        zx = zx * m + g * (cx * px[i] - pp * sy)
+        zy = zy * m + g * (cx * py[i] + pp * sx - ph)
         if mu_inf:
             e = -1.0
         else:
@@ -591,7 +667,7 @@ def to_nodes(
 
 @njit(cache=True, nogil=True)
 def steady_batch(sel, sx, sy, pg, pp, smp_first, s_in, s_out, arc_h, spx, spy, q, kx, ky, fk, fw, tol,
-                 mu_inf, mu_s, idx, wt, qlim, w, px, py, store, ux_o, uy_o, vs_o, ex_o,
+                 mu_inf, mu_s, idx, wt, curv, qlim, w, px, py, store, ux_o, uy_o, vs_o, ex_o,
                  out):  # fmt: skip  # pragma: no cover
     """The steady state of the batch points ``sel`` (all of one ϕγ): the march along the arcs,
     then the nodes. ``out[ib]`` = (Fx, Fy, Mz, adhesion area); node fields with ``store``."""
@@ -603,8 +679,9 @@ def steady_batch(sel, sx, sy, pg, pp, smp_first, s_in, s_out, arc_h, spx, spy, q
         march_arcs(smp_first, s_in, s_out, arc_h, spx, spy, q, sx[ib], sy[ib], pg[ib], pp[ib], kx, ky, fk, fw,
                    tol, S, vs_s, store)  # fmt: skip
         r = ib if store else 0
-        fx, fy, mz, ad = to_nodes(idx, wt, S, vs_s, qlim, w, px, py, kx, ky, tol, mu_inf, mu_s, store,
-                                  ux_o[r], uy_o[r], ex_o[r], vs_o[r])  # fmt: skip
+        fx, fy, mz, ad = to_nodes(idx, wt, curv, S, vs_s, sx[ib], sy[ib], pg[ib], pp[ib], qlim, w, px, py,
+                                  kx, ky, tol, mu_inf, mu_s, store, ux_o[r], uy_o[r], ex_o[r],
+                                  vs_o[r])  # fmt: skip
         out[ib, 0] = fx
         out[ib, 1] = fy
         out[ib, 2] = mz
