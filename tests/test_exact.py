@@ -354,6 +354,35 @@ def test_limited_friction_converges_with_the_grid() -> None:
     assert errs[-1] < 5e-3 * RECT.Fz
 
 
+@pytest.mark.parametrize("p", [RECT, ELL], ids=["rectangle", "ellipse"])
+@pytest.mark.parametrize(
+    "sx, sy, pg, pp",
+    [(0.02, 0.03, PG, PP), (0.1, -0.05, -12.0, 1.0), (0.03, 0.02, 18.0, 0.0)],
+    ids=["fig-5.3", "negative-camber", "large-camber"],
+)
+def test_march_node_fields_agree_with_the_traced_route(p, sx, sy, pg, pp) -> None:
+    """Limited friction (μ = 1): the march's node fields (what the explorer draws) against the
+    route that retraces every node's circle. Both are first order where the bristles slide
+    (the return mapping with a rotating sliding direction, Sect. 5.2), so they may differ by
+    O(h) there: the RMS difference is held below one cell's share h/2a = 1/n_ξ of the field,
+    90 % of the nodes to a fifth of that, the adhesion masks differ on at most 2 % of the
+    nodes (sliding edges shift by less than a cell) and the forces by less than 1e-3 μFz (a
+    tenth of what either route's forces still miss at 40 × 16, about 1e-2 μFz)."""
+    for n, m in ((40, 16), (80, 32)):
+        g = make_grid(p, n, m)
+        a = exact.solve_exact_numerical(p, sx, sy, pg, pp, grid=g)
+        b = exact.solve_exact_traced(p, sx, sy, pg, pp, grid=g)
+        d = np.hypot(a.fields.ux - b.fields.ux, a.fields.uy - b.fields.uy)
+        u = np.hypot(b.fields.ux, b.fields.uy)
+        assert math.sqrt(np.mean(d**2) / np.mean(u**2)) < 1.0 / n
+        assert np.quantile(d, 0.9) < 0.2 / n * u.max()
+        assert np.mean(a.fields.adhesion != b.fields.adhesion) <= 0.02
+        assert np.array_equal(a.domains, b.domains)
+        for f in ("Fx", "Fy"):
+            assert abs(float(getattr(a, f) - getattr(b, f))) < 1e-3 * p.mu * p.Fz
+        assert abs(float(a.Mz - b.Mz)) < 1e-3 * p.mu * p.Fz * p.a
+
+
 def test_figs_5_3_and_5_4_classic_against_exact() -> None:
     """Sect. 5.2: at ϕ = 3.33 < ϕcr = 4 1/m and χγ = 0.9 the two theories differ lightly, more at
     low translational slip, and agree better on the ellipse than on the rectangle."""
