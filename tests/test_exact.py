@@ -98,8 +98,10 @@ def test_ellipse_condition() -> None:
 @pytest.mark.parametrize("p", [RECT_INF, ELL_INF], ids=["rectangle", "ellipse"])
 @pytest.mark.parametrize("pg, pp", [(PG, PP), (-PG, PP), (5.0, 0.0), (0.0, 2.0), (2.0, -1.5)])
 def test_numerical_route_converges_to_the_closed_form_at_second_order(p, pg, pp) -> None:
-    """Integration along the trajectories (exponential trapezoid) against (5.16)-(5.43) on the
-    same nodes: the field error falls as h², and so does the force difference."""
+    """The march along the circles against (5.16)-(5.43) on the same nodes: its step integrates
+    (5.4c) exactly, so the field error is the interpolation's to the nodes, which falls at
+    least as h² (round-off where the nodes lie on the samples: straight rows of the rectangle),
+    and so does the force difference."""
     hs, errs, ferr = [], [], []
     for n in (24, 48, 96):
         g = make_grid(p, n, 16)
@@ -111,7 +113,7 @@ def test_numerical_route_converges_to_the_closed_form_at_second_order(p, pg, pp)
         hs.append(exact.grid_step(g))
         errs.append(np.quantile(e, 0.99))
         ferr.append(abs(float(rn.Fy - rc.Fy)) + abs(float(rn.Fx - rc.Fx)))
-    assert fitted_order(np.array(hs), np.array(errs)) > 1.8
+    assert max(errs) < 1e-13 or fitted_order(np.array(hs), np.array(errs)) > 1.8
     assert ferr[-1] < 1e-2 or fitted_order(np.array(hs), np.array(ferr)) > 1.7
 
 
@@ -350,6 +352,35 @@ def test_limited_friction_converges_with_the_grid() -> None:
         errs.append(math.hypot(float(r.Fx - ref.Fx), float(r.Fy - ref.Fy)))
     assert fitted_order(np.array(hs), np.array(errs)) > 0.8
     assert errs[-1] < 5e-3 * RECT.Fz
+
+
+@pytest.mark.parametrize("p", [RECT, ELL], ids=["rectangle", "ellipse"])
+@pytest.mark.parametrize(
+    "sx, sy, pg, pp",
+    [(0.02, 0.03, PG, PP), (0.1, -0.05, -12.0, 1.0), (0.03, 0.02, 18.0, 0.0)],
+    ids=["fig-5.3", "negative-camber", "large-camber"],
+)
+def test_march_node_fields_agree_with_the_traced_route(p, sx, sy, pg, pp) -> None:
+    """Limited friction (μ = 1): the march's node fields (what the explorer draws) against the
+    route that retraces every node's circle. Both are first order where the bristles slide
+    (the return mapping with a rotating sliding direction, Sect. 5.2), so they may differ by
+    O(h) there: the RMS difference is held below one cell's share h/2a = 1/n_ξ of the field,
+    90 % of the nodes to a fifth of that, the adhesion masks differ on at most 2 % of the
+    nodes (sliding edges shift by less than a cell) and the forces by less than 1e-3 μFz (a
+    tenth of what either route's forces still miss at 40 × 16, about 1e-2 μFz)."""
+    for n, m in ((40, 16), (80, 32)):
+        g = make_grid(p, n, m)
+        a = exact.solve_exact_numerical(p, sx, sy, pg, pp, grid=g)
+        b = exact.solve_exact_traced(p, sx, sy, pg, pp, grid=g)
+        d = np.hypot(a.fields.ux - b.fields.ux, a.fields.uy - b.fields.uy)
+        u = np.hypot(b.fields.ux, b.fields.uy)
+        assert math.sqrt(np.mean(d**2) / np.mean(u**2)) < 1.0 / n
+        assert np.quantile(d, 0.9) < 0.2 / n * u.max()
+        assert np.mean(a.fields.adhesion != b.fields.adhesion) <= 0.02
+        assert np.array_equal(a.domains, b.domains)
+        for f in ("Fx", "Fy"):
+            assert abs(float(getattr(a, f) - getattr(b, f))) < 1e-3 * p.mu * p.Fz
+        assert abs(float(a.Mz - b.Mz)) < 1e-3 * p.mu * p.Fz * p.a
 
 
 def test_figs_5_3_and_5_4_classic_against_exact() -> None:
