@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from patchviz import api, cli
 from patchviz.core import closed, laws, table_6_1
-from patchviz.core.exact import solve_exact_numerical, solve_exact_transient
+from patchviz.core.exact import solve_exact_numerical, solve_exact_traced, solve_exact_transient
 from patchviz.core.grid import make_grid
 from patchviz.core.laws import Asymmetric, Bimodal, Power, StaticKinetic, Table, Uniform, Velocity
 from patchviz.core.laws.friction.compiled import COULOMB, return_map
@@ -509,12 +509,23 @@ def test_transient_with_any_law_reaches_its_own_steady_state(tyre):
 
 
 def test_exact_transient_with_a_law_reaches_its_steady_state():
+    """The per-node routes step alike (one step per cell along the same trajectory), so the
+    transient ends on the steady state; the marches along the circles sample the arcs
+    differently (steps of H from the entry, or spread evenly), and with the stress drop of
+    the static/kinetic law their difference is of the order of the discretisation error:
+    1.6e-3 μFz at 20 × 6, 5e-4 at 40 × 12, 9e-5 at 80 × 24 (measured)."""
     p = RECT.replace(friction=StaticKinetic(1.0, 0.7), pressure=Uniform())
-    st_ = solve_exact_numerical(p, 0.05, 0.1, 0.5, 0.5, n_xi=20, n_eta=6, fields=False)
+    st_ = solve_exact_traced(p, 0.05, 0.1, 0.5, 0.5, grid=make_grid(p, 20, 6), fields=False)
     tr = solve_exact_transient(
-        p, [0.0], 0.05, 0.1, 0.5, 0.5, 6 * p.a, n_out=4, n_xi=20, n_eta=6, fields=False
+        p, [0.0], 0.05, 0.1, 0.5, 0.5, 6 * p.a, n_out=4, n_xi=20, n_eta=6, fields=False, route="traced"
     )
-    assert abs(tr.Fy[-1] - float(st_.Fy)) < 2e-4 * MUFZ  # the two routes step differently: O(h)
+    assert abs(tr.Fy[-1] - float(st_.Fy)) < 2e-4 * MUFZ
+    for n, tol in (((20, 6), 2.5e-3), ((40, 12), 1e-3)):
+        st_ = solve_exact_numerical(p, 0.05, 0.1, 0.5, 0.5, grid=make_grid(p, *n), fields=False)
+        tr = solve_exact_transient(
+            p, [0.0], 0.05, 0.1, 0.5, 0.5, 6 * p.a, n_out=4, grid=make_grid(p, *n), fields=False
+        )
+        assert abs(tr.Fy[-1] - float(st_.Fy)) < tol * MUFZ, n
 
 
 # ============================================================================ a toy law from this file

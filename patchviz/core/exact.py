@@ -665,7 +665,7 @@ def solve_exact_traced(
 def march_spacing(grid: PatchGrid, step: float) -> float:
     """Target spacing (m) of the circles of the march: three times the step along the arcs
     (the interpolation across the circles is cubic, along them linear; measured in
-    ``docs/NUMERICS_EXACT.md``), so that the march is refined with the step (the grid's cell
+    ``docs/NUMERICS.md``), so that the march is refined with the step (the grid's cell
     length by default)."""
     return 3.0 * float(step)
 
