@@ -302,6 +302,11 @@ def test_students_follow_the_lecturer_explore_and_rejoin(klass):
             assert s.wait_for(lambda s=s: _readout_key(s) == want, timeout=10)
             assert time.perf_counter() - t0 < 1.0
             assert _value(s, SIGMA_Y) == pytest.approx(0.2) and _value(s, MU) == pytest.approx(0.8)
+        # one state, one frame: the tabs of the class hold the same result (solved once)
+        for p in (p1, p2):
+            assert p.session.worker.wait_idle(TIMEOUT)
+        assert p1.session.frames is p2.session.frames is lpanel.session.frames is not None
+        assert p1.session.last_result is p2.session.last_result is lpanel.session.last_result
 
         # a lesson step: the students' lesson box and banner show the same step
         lesson = load_lesson("ch3_adhesion_sliding_spin")
@@ -320,6 +325,7 @@ def test_students_follow_the_lecturer_explore_and_rejoin(klass):
         s1.set_gui_value(s1.gui_by_label(SIGMA_Y).uuid, 0.05)
         assert s1.wait_for(lambda: "Exploring on your own" in _banner(s1), timeout=10)
         assert not p1.following and p1.session.worker.wait_idle(TIMEOUT)
+        assert p1.session.frames is None  # its own frames again
         assert p1.session.state.scenario.slip.sigma_y == pytest.approx(0.05)
         time.sleep(0.5)
         assert lpanel.session.state.scenario == lecturer_scn

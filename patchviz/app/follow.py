@@ -61,7 +61,7 @@ from ..lessons import list_lessons, load_lesson
 from ..scenario import dumps_scenario, scenario_from_dict
 from ..viz.controls import ExplorerState
 from ..viz.scene import DisplayOptions
-from ..viz.viewplan import SweepCache
+from ..viz.viewplan import FrameCache, SweepCache
 from .lessons_panel import NO_LESSON
 
 if TYPE_CHECKING:
@@ -375,6 +375,7 @@ class FollowHub:
         # the plot sweeps of the followers: they show one state, so one follower's sweeps serve
         # all (their renders take turns at the process's render gate)
         self.sweeps = SweepCache()
+        self.frames = FrameCache()  # and their frames (solve and scene)
         self._lessons: dict[str, Any] = {}
         self._outbox: str | None = None
         self._stopped = False
@@ -756,6 +757,7 @@ class FollowPanel:
         tab that explores on its own from its own."""
         shared = self.following or (self.lead and "lead" in self.h and bool(self.h["lead"].value))
         self.session.cache = self.hub.sweeps if shared else self._own_cache
+        self.session.frames = self.hub.frames if shared else None
 
     def apply(self, lead: Lead, serial: int) -> None:
         """Show ``lead`` in this tab (the hub's thread), unless the tab explores on its own."""

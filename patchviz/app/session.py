@@ -47,7 +47,7 @@ from ..scenario import Scenario
 from ..viz.controls import BY_KEY, THEORY_LABELS, Control, ExplorerState
 from ..viz.plots import LEGEND, PlotData, uplot_kwargs
 from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, camber_readout
-from ..viz.viewplan import DRAG, REST, STEADY_KEYS, SweepCache, plan_view, plot_data
+from ..viz.viewplan import DRAG, REST, STEADY_KEYS, FrameCache, SweepCache, plan_view, plot_data
 from .data_panel import DataPanel
 from .equations_panel import EquationsPanel
 from .export_panel import ExportPanel
@@ -172,6 +172,12 @@ def _coarse(scn: Scenario, grid: tuple[int, int]) -> Scenario:
     return scn.replace(solve=replace(scn.solve, grid=(min(n_xi, grid[0]), min(n_eta, grid[1]))))
 
 
+def _frame(scn: Scenario, display: DisplayOptions) -> tuple[Any, SceneData]:
+    """The solve and the patch scene of one frame."""
+    result = api.solve(scn)
+    return result, build_patch_scene(result, display, scenario=scn)
+
+
 class ClientSession:
     """Per-client explorer state, GUI, scene nodes and plots.
 
@@ -197,6 +203,9 @@ class ClientSession:
         # the render worker's own (see the module docstring)
         self.writer = SceneWriter(client.scene, glb_in_place=True)
         self.cache = SweepCache()
+        # a cache of results and scenes shared with the tabs that show the same state (a class
+        # following its lecturer, set by the follow panel); None: the tab solves its own
+        self.frames: FrameCache | None = None
         self._last_plot_time = 0.0
         self._last_static_key: Any = None
         self._last_colorbar: Any = None
@@ -496,8 +505,12 @@ class ClientSession:
         if coarse:
             scn = _coarse(scn, BUSY_GRID if load >= BUSY_WAITING else COARSE_GRID)
         try:
-            result = api.solve(scn)
-            scene = build_patch_scene(result, req.display, scenario=scn)
+            if self.frames is not None:
+                result, scene = self.frames.get(
+                    req.scenario, scn.solve.grid, req.display, lambda: _frame(scn, req.display)
+                )
+            else:
+                result, scene = _frame(scn, req.display)
         except ValueError as exc:
             self.notify_error("Cannot solve", exc)
             return

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import threading
 from collections.abc import Callable
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, replace
@@ -181,6 +182,34 @@ def plan_view(
 
 # ---------------------------------------------------------------------------------------------
 # the sweeps behind the plots
+class FrameCache:
+    """Results and patch scenes of the tabs that show one state, a class following its lecturer
+    (:mod:`patchviz.app.follow`): keyed by the scenario object the tabs share, the grid and the
+    display options, so that each frame is solved and built once per process for all of them
+    (their plot sweeps share a :class:`~patchviz.viz.viewplan.SweepCache`). A result and a
+    scene are never changed once built, so the tabs can hold the same ones. The newest
+    ``size`` are kept; thread-safe (the followers' render workers)."""
+
+    def __init__(self, size: int = 8):
+        self._lock = threading.Lock()
+        self._items: dict[tuple, tuple[Any, Any]] = {}  # insertion order = age
+        self._size = size
+
+    def get(self, scn: Scenario, grid: Any, display: Any, build: Callable[[], Any]) -> Any:
+        key = (id(scn), tuple(grid), display)
+        with self._lock:
+            hit = self._items.get(key)
+            if hit is not None and hit[0] is scn:  # the object itself is kept: its id is not reused
+                return hit[1]
+        value = build()
+        with self._lock:
+            self._items.pop(key, None)
+            self._items[key] = (scn, value)
+            while len(self._items) > self._size:
+                self._items.pop(next(iter(self._items)))
+        return value
+
+
 class SweepCache:
     """The last sweep of each family, reused while its key is unchanged.
 
