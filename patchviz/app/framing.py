@@ -28,6 +28,34 @@ log = logging.getLogger(__name__)
 GRACE = 1.5  # s after a framing in which a camera report of another position is not the user's
 
 
+# the framings of the last patch scenes: tabs that show one state (a class following its
+# lecturer) hold the same scene object (FrameCache), so one fit serves every tab of one size
+_FITS: dict[tuple, tuple[SceneData, SceneData, CameraFrame]] = {}
+_FITS_LOCK = threading.Lock()
+_FITS_SIZE = 16
+
+
+def _framing(
+    view: str, w: float, h: float, fov: float, scene: SceneData, tyre: TyreParams, display: DisplayOptions
+) -> tuple[SceneData, CameraFrame]:
+    """The static scene of ``tyre`` and the camera that frames it with ``scene``
+    (:func:`frame_scene`), from the cache when this scene object was framed for the same view,
+    size and field of view. A ValueError when it cannot be framed."""
+    key = (view, w, h, fov, id(scene), tyre, display)
+    with _FITS_LOCK:
+        hit = _FITS.get(key)
+    if hit is not None and hit[0] is scene:  # the scene itself is kept: its id is not reused
+        return hit[1], hit[2]
+    static = build_static_scene(tyre, display)
+    f = frame_scene(view, w, h, scene, static, fov=fov)
+    with _FITS_LOCK:
+        _FITS.pop(key, None)
+        _FITS[key] = (scene, static, f)
+        while len(_FITS) > _FITS_SIZE:
+            _FITS.pop(next(iter(_FITS)))
+    return static, f
+
+
 @dataclass(frozen=True)
 class _Framed:
     view: str
@@ -68,7 +96,13 @@ class CameraFramer:
             if pending is None or serial < pending[0]:
                 return
             self._pending = None
-        self._fit(pending[1], (scene, build_static_scene(tyre, display)))
+        w, h = self._size()
+        try:
+            static, f = _framing(pending[1], w, h, float(self.client.camera.fov), scene, tyre, display)
+        except ValueError as exc:  # e.g. a 3-D view too small: keep the camera
+            log.info("camera not framed: %s", exc)
+            return
+        self._set(pending[1], (scene, static), f)
 
     def _size(self) -> tuple[float, float]:
         cam = self.client.camera
@@ -83,6 +117,10 @@ class CameraFramer:
         except ValueError as exc:  # e.g. a 3-D view too small: keep the camera
             log.info("camera not framed: %s", exc)
             return
+        self._set(view, scenes, f)
+
+    def _set(self, view: str, scenes: tuple[SceneData, ...], f: CameraFrame) -> None:
+        cam = self.client.camera
         with self._lock:
             self._framed = _Framed(view, scenes, f, time.monotonic())
             self.framings += 1
