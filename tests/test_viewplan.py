@@ -172,3 +172,47 @@ def test_the_export_of_a_tab_holds_exactly_the_plots_the_tab_shows(app, preset):
         assert _export_plot_names(c, session) == shown
     finally:
         c.close()
+
+
+def test_frame_cache_computes_a_run_once_for_the_tabs_that_wait_for_it():
+    import threading
+    import time as _time
+
+    from pathlib import Path
+
+    from patchviz.scenario import load_scenario
+    from patchviz.viz.viewplan import FrameCache
+
+    ROOT = Path(__file__).resolve().parents[1]
+    cache = FrameCache()
+    scn = load_scenario(ROOT / "presets" / "fig_4_1.toml")
+    twins = [load_scenario(ROOT / "presets" / "fig_4_1.toml") for _ in range(6)]  # equal, not the same
+    assert all(t == scn and t is not scn for t in twins)
+    builds = []
+
+    def build():
+        builds.append(1)
+        _time.sleep(0.2)
+        return object()
+
+    got = []
+    threads = [threading.Thread(target=lambda t=t: got.append(cache.run(t, build))) for t in twins]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert len(builds) == 1 and len(got) == 6 and all(g is got[0] for g in got)
+    assert cache.run(scn, build) is got[0] and len(builds) == 1
+    # a failed run: the next tab computes it itself
+    other = scn.with_overrides(["slip.sigma_y=0.05"])
+
+    def fail():
+        raise ValueError("no")
+
+    with pytest.raises(ValueError):
+        cache.run(other, fail)
+    assert cache.run(other, build) is not got[0] and len(builds) == 2
+    # frames: the same scenario object, grid and display
+    f1 = cache.get(scn, (10, 4), "d", lambda: ("r", "s"))
+    assert cache.get(scn, [10, 4], "d", lambda: ("x", "y")) is f1
+    assert cache.get(twins[0], (10, 4), "d", lambda: ("x", "y")) == ("x", "y")  # another object

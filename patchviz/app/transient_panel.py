@@ -347,7 +347,10 @@ class TransientPanel:
         with self._lock:
             if self._run is not None and scn == self._run_key:
                 return self._run, False
-        run = api.solve_transient(scn)
+        frames = self.session.frames  # shared by the tabs of a class (FrameCache)
+        run = (
+            api.solve_transient(scn) if frames is None else frames.run(scn, lambda: api.solve_transient(scn))
+        )
         with self._lock:
             self._run, self._run_key = run, scn
         return run, True

@@ -182,6 +182,9 @@ def plan_view(
 
 # ---------------------------------------------------------------------------------------------
 # the sweeps behind the plots
+RUN_WAIT = 60.0  # s a tab waits for another tab's transient run before computing it itself
+
+
 class FrameCache:
     """Results and patch scenes of the tabs that show one state, a class following its lecturer
     (:mod:`patchviz.app.follow`): keyed by the scenario object the tabs share, the grid and the
@@ -194,6 +197,34 @@ class FrameCache:
         self._lock = threading.Lock()
         self._items: dict[tuple, tuple[Any, Any]] = {}  # insertion order = age
         self._size = size
+        self._runs: list[tuple[Any, Any]] = []  # (transient scenario, run), newest last
+        self._building: list[tuple[Any, threading.Event]] = []  # runs being computed
+
+    def run(self, scn: Scenario, build: Callable[[], Any]) -> Any:
+        """The transient run of ``scn`` (a scenario equal to one already run: its run), else
+        ``build()``; the newest four are kept. The tabs of a class build their transient
+        scenarios each for itself, so they are compared by value; while one tab computes a run,
+        the others that need the same one wait for it instead of computing it again."""
+        while True:
+            with self._lock:
+                for key, value in reversed(self._runs):
+                    if key == scn:
+                        return value
+                busy = next((ev for key, ev in self._building if key == scn), None)
+                if busy is None:
+                    mine = threading.Event()
+                    self._building.append((scn, mine))
+                    break
+            busy.wait(RUN_WAIT)  # then look again (or compute it, if that run failed)
+        try:
+            value = build()
+            with self._lock:
+                self._runs = [kv for kv in self._runs if kv[0] != scn][-3:] + [(scn, value)]
+            return value
+        finally:
+            with self._lock:
+                self._building = [kv for kv in self._building if kv[1] is not mine]
+            mine.set()
 
     def get(self, scn: Scenario, grid: Any, display: Any, build: Callable[[], Any]) -> Any:
         key = (id(scn), tuple(grid), display)
