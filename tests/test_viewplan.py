@@ -177,7 +177,6 @@ def test_the_export_of_a_tab_holds_exactly_the_plots_the_tab_shows(app, preset):
 def test_frame_cache_computes_a_run_once_for_the_tabs_that_wait_for_it():
     import threading
     import time as _time
-
     from pathlib import Path
 
     from patchviz.scenario import load_scenario
