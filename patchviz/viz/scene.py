@@ -1307,7 +1307,16 @@ def _bbox_corners(pts: np.ndarray) -> np.ndarray:
 # what a framing leaves out: the road plane (background), the axes triad and the scale bar with
 # their labels (they may be cut at the border), and the wheel schematic (drawn larger than the
 # patch; its label is kept)
-FRAMING_SKIPS = ("/road/plane", "/road/axes", "/road/scale", "/road/labels/", "/patch/wheel/")
+# not framed: the road, the axes triad and the wheel schematic (they would shrink the patch);
+# the scale bar and its label are, so that the view can be read off in metres
+FRAMING_SKIPS = (
+    "/road/plane",
+    "/road/axes",
+    "/road/labels/x",
+    "/road/labels/y",
+    "/road/labels/z",
+    "/patch/wheel/",
+)
 
 
 def framing_items(*scenes: SceneData) -> tuple[np.ndarray, list[LabelItem]]:
