@@ -610,6 +610,25 @@ def grid_step(grid: PatchGrid) -> float:
     return float(np.mean(grid.h))
 
 
+def _steady_inputs(params, sigma_x, sigma_y, phi_gamma, phi_psi, grid, n_xi, n_eta, fields, step):
+    """The checked inputs of a steady solve of the exact theory: the grid, the batch shape,
+    whether fields are stored, the step along the trajectories (m), the slips as flat arrays
+    and the nodes (x, y, m), their pressure (Pa) and quadrature weights (m²), flat."""
+    check_admissible(params, phi_gamma)
+    if grid is None:
+        grid = make_grid(params, n_xi, n_eta)
+    shape, slips = _batch(sigma_x, sigma_y, phi_gamma, phi_psi)
+    if fields is None:
+        fields = shape == ()
+    h = float(step) if step is not None else grid_step(grid)
+    if not (h > 0.0 and math.isfinite(h)):
+        raise ValueError(f"step = {step!r} is not valid; valid range: a finite length > 0, m")
+    nodes = tuple(
+        np.ascontiguousarray(v.reshape(-1)) for v in (grid.x, grid.y, grid.qz_march, grid.trapezoid_weights())
+    )
+    return grid, shape, fields, h, slips, nodes
+
+
 def solve_exact_traced(
     params: TyreParams,
     sigma_x: Any = 0.0,
@@ -631,20 +650,10 @@ def solve_exact_traced(
     integration step along the trajectories. Forces by the trapezoid rule in ξ and the midpoint
     rule in η ((2.24a), (2.24b)); limited friction by the return mapping (Sect. 5.2).
     """
-    check_admissible(params, phi_gamma)
-    if grid is None:
-        grid = make_grid(params, n_xi, n_eta)
-    shape, (sx, sy, pg, pp) = _batch(sigma_x, sigma_y, phi_gamma, phi_psi)
-    if fields is None:
-        fields = shape == ()
-    h = float(step) if step is not None else grid_step(grid)
-    if not (h > 0.0 and math.isfinite(h)):
-        raise ValueError(f"step = {step!r} is not valid; valid range: a finite length > 0, m")
+    grid, shape, fields, h, (sx, sy, pg, pp), (px, py, qlim, w) = _steady_inputs(
+        params, sigma_x, sigma_y, phi_gamma, phi_psi, grid, n_xi, n_eta, fields, step
+    )
     nb = sx.size
-    px = np.ascontiguousarray(grid.x.reshape(-1))
-    py = np.ascontiguousarray(grid.y.reshape(-1))
-    qlim = np.ascontiguousarray(grid.qz_march.reshape(-1))
-    w = np.ascontiguousarray(grid.trapezoid_weights().reshape(-1))
     out = np.zeros((nb, 4))
     if fields:
         ux, uy, vs, ex, sig = (np.empty((nb, px.size)) for _ in range(5))
@@ -737,21 +746,11 @@ def solve_exact_numerical(
     step along the circles. Forces by the trapezoid rule in ξ and the midpoint rule in η
     ((2.24a), (2.24b)); limited friction by the return mapping (Sect. 5.2).
     """
-    check_admissible(params, phi_gamma)
-    if grid is None:
-        grid = make_grid(params, n_xi, n_eta)
-    shape, (sx, sy, pg, pp) = _batch(sigma_x, sigma_y, phi_gamma, phi_psi)
-    if fields is None:
-        fields = shape == ()
-    h = float(step) if step is not None else grid_step(grid)
-    if not (h > 0.0 and math.isfinite(h)):
-        raise ValueError(f"step = {step!r} is not valid; valid range: a finite length > 0, m")
+    grid, shape, fields, h, (sx, sy, pg, pp), (px, py, qlim, w) = _steady_inputs(
+        params, sigma_x, sigma_y, phi_gamma, phi_psi, grid, n_xi, n_eta, fields, step
+    )
     nb = sx.size
     nn = grid.x.size
-    px = np.ascontiguousarray(grid.x.reshape(-1))
-    py = np.ascontiguousarray(grid.y.reshape(-1))
-    qlim = np.ascontiguousarray(grid.qz_march.reshape(-1))
-    w = np.ascontiguousarray(grid.trapezoid_weights().reshape(-1))
     out = np.zeros((nb, 4))
     if fields:
         ux, uy, vs, ex, sig = (np.empty((nb, nn)) for _ in range(5))
