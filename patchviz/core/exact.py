@@ -406,16 +406,8 @@ def _inside(x, y, a, b, rect):  # pragma: no cover
 @njit(cache=True, nogil=True)
 def _advance(x, y, pg, h):  # pragma: no cover
     """One exact kinematic step of length h (signed) with constant ϕγ (5.8b), (5.9a)."""
-    th = pg * h
-    c = math.cos(th)
-    s = math.sin(th)
-    if abs(th) < 1e-4:
-        f1 = 1.0 - th * th / 6.0
-        f2 = th / 2.0 - th * th * th / 24.0
-    else:
-        f1 = s / th
-        f2 = (1.0 - c) / th
-    return c * x + s * y - h * f1, -s * x + c * y + h * f2
+    c, s, hf1, hf2 = exact_march._step_terms(pg, h)
+    return c * x + s * y - hf1, -s * x + c * y + hf2
 
 
 @njit(cache=True, nogil=True)
