@@ -1153,20 +1153,7 @@ def _transient_march(
             if mu_inf:
                 e = -1.0
             else:
-                qn = qlim[i]
-                nrm = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2)
-                if e > tol:  # sliding: on the node's own limit
-                    lim = (rs / rw if rw > 1e-12 else mu_s) * qn
-                    if lim <= 0.0 or nrm == 0.0:
-                        zx = 0.0
-                        zy = 0.0
-                    else:
-                        zx *= lim / nrm
-                        zy *= lim / nrm
-                elif nrm > mu_s * qn:  # adhesion never beyond the limit of adhesion
-                    f = mu_s * qn / nrm if qn > 0.0 else 0.0
-                    zx *= f
-                    zy *= f
+                zx, zy = exact_march.on_own_limit(zx, zy, e, rs, rw, qlim[i], kx, ky, tol, mu_s)
             if S <= 1e-15:
                 e = -1.0
                 v = 0.0

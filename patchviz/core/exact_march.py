@@ -603,6 +603,24 @@ def march_arcs(
                 vs[i] = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs
 
 
+@njit(cache=True, nogil=True, inline="always")
+def on_own_limit(zx, zy, e, rs, rw, q, kx, ky, tol, mu_s):  # pragma: no cover
+    """An interpolated node deflection (m) put on the node's own friction limit: a sliding node
+    (excess e > tol) onto |K u| = ratio · q, the ratio |K u|/qz interpolated from the sliding
+    samples (``rs``/``rw``; μs without any), an adhering one never beyond μs·q (2.2a); q the
+    node's pressure, Pa."""
+    n = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2)
+    if e > tol:
+        lim = (rs / rw if rw > 1e-12 else mu_s) * q
+        if lim <= 0.0 or n == 0.0:
+            return 0.0, 0.0
+        return zx * lim / n, zy * lim / n
+    if n > mu_s * q:
+        f = mu_s * q / n if q > 0.0 else 0.0
+        return zx * f, zy * f
+    return zx, zy
+
+
 @njit(cache=True, nogil=True)
 def to_nodes(
     idx, wt, curv, S, vs_s, sx, sy, pg, pp, qlim, w, px, py, kx, ky, tol, mu_inf, mu_s, store, ux, uy, ex, vs
@@ -646,20 +664,7 @@ def to_nodes(
         if mu_inf:
             e = -1.0
         else:
-            q = qlim[i]
-            n = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2)
-            if e > tol:  # sliding: on the node's own limit
-                lim = (rs / rw if rw > 1e-12 else mu_s) * q
-                if lim <= 0.0 or n == 0.0:
-                    zx = 0.0
-                    zy = 0.0
-                else:
-                    zx *= lim / n
-                    zy *= lim / n
-            elif n > mu_s * q:  # adhesion never beyond the limit of adhesion
-                f = mu_s * q / n if q > 0.0 else 0.0
-                zx *= f
-                zy *= f
+            zx, zy = on_own_limit(zx, zy, e, rs, rw, qlim[i], kx, ky, tol, mu_s)
         qx = kx * zx
         qy = ky * zy
         fx += w[i] * qx
