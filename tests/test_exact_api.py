@@ -145,8 +145,8 @@ def test_chapter_5_presets(name: str) -> None:
 @pytest.mark.parametrize(
     "name, values",
     [
-        ("fig_5_3", (561.0, 2386.0, 52.6, 664.0, 2405.0, 54.1)),
-        ("fig_5_4", (702.0, 2539.0, 33.5, 800.0, 2514.0, 33.4)),
+        ("fig_5_3", (562.0, 2381.0, 52.9, 664.0, 2405.0, 54.1)),
+        ("fig_5_4", (703.0, 2534.0, 33.7, 800.0, 2514.0, 33.4)),
     ],
 )
 def test_chapter_5_preset_notes_quote_what_patchviz_computes(name: str, values: tuple[float, ...]) -> None:

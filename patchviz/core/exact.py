@@ -47,7 +47,8 @@ from typing import Any
 import numpy as np
 
 from . import exact_march
-from .exact_march import friction_step as _friction
+from .exact_march import bdf2_step as _friction2
+from .exact_march import rotates as _rotates
 from .grid import PatchGrid, make_grid
 from .laws.pressure.compiled import qz_at
 from .params import TyreParams
@@ -423,7 +424,8 @@ def _integrate(
     zx, zy, X, Y, Sigma, n, sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, qlim_end
 ):  # pragma: no cover
     """Integrate (5.4c) from (X, Y) with deflection (zx, zy) over Σ in n equal steps: exponential
-    trapezoid rule ζ+ = Rϕψ(h)(ζ + h f/2) + h f+/2 with f = σ + Aϕ x, then the friction step.
+    trapezoid rule ζ+ = Rϕψ(h)(ζ + h f/2) + h f+/2 with f = σ + Aϕ x, then the friction step
+    (the BDF2 step of :func:`~patchviz.core.exact_march.bdf2_step` where the direction rotates).
     Returns (ux, uy, |v̄s|, excess) at the end point (whose friction bound is ``qlim_end``)."""
     ph = pg + pp
     hs = Sigma / n
@@ -434,6 +436,9 @@ def _integrate(
     vs = 0.0
     e = -1.0
     sl = False
+    rot = _rotates(fk, pg, pp, kx, ky)
+    cx = 0.0  # the previous step's return correction (the BDF2 step, exact_march.bdf2_step)
+    cy = 0.0
     for j in range(n):
         Xn, Yn = _advance(X, Y, pg, hs)
         gx = sx - ph * Yn
@@ -443,8 +448,9 @@ def _integrate(
         rx = c * tx - s * ty + 0.5 * hs * gx
         ry = s * tx + c * ty + 0.5 * hs * gy
         q = qlim_end if j == n - 1 else qz_at(pk, pw, Xn, Yn, a, b, rect)
-        zx, zy, e, sl = _friction(fk, fw, rx, ry, q, kx, ky, hs, tol, sl)
-        vs = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs if hs > 0.0 else 0.0
+        zx, zy, e, sl, vs = _friction2(fk, fw, rx, ry, cx, cy, hs, c, s, hs, q, kx, ky, tol, sl, rot)
+        cx = zx - rx
+        cy = zy - ry
         X, Y, fx, fy = Xn, Yn, gx, gy
     if n == 0 or Sigma <= 0.0:
         e = -1.0
@@ -734,7 +740,8 @@ def solve_exact_numerical(
     Scalars or broadcastable arrays of σx, σy (-), ϕγ, ϕψ (1/m). Fields live on the nodes of the
     (ξ, η) grid of :mod:`patchviz.core.grid`; ``step`` (m, default the mean cell length) is the
     step along the circles. Forces by the trapezoid rule in ξ and the midpoint rule in η
-    ((2.24a), (2.24b)); limited friction by the return mapping (Sect. 5.2).
+    ((2.24a), (2.24b)); limited friction by the return mapping (Sect. 5.2), of the BDF2 trial
+    where the sliding direction rotates (second order, :func:`~patchviz.core.exact_march.bdf2_step`).
     """
     check_admissible(params, phi_gamma)
     if grid is None:
@@ -922,8 +929,9 @@ def _traced_node(S, x, y, ql, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg
     """The node (x, y) (m) at the distance S (m): its bristle traced back through the
     time-varying velocity field (2.12) (piecewise-constant ϕγ over steps of length H of the
     sampled program) to its entry or to s = 0, then (5.4c) integrated forward (5.22), (5.23),
-    with the friction step (``ql``: the node's friction bound, Pa). The inputs are sampled at
-    s_k = kH (σ linear, ϕγ, ϕψ piecewise constant per step). Returns (ux, uy (m), |v̄s|,
+    with the friction step (``ql``: the node's friction bound, Pa; the BDF2 step of
+    :func:`~patchviz.core.exact_march.bdf2_step` where the sliding direction rotates). The
+    inputs are sampled at s_k = kH (σ linear, ϕγ, ϕψ piecewise constant per step). Returns (ux, uy (m), |v̄s|,
     excess (Pa), age (m since the entry, −1 if inside since s = 0))."""
     K = sxk.shape[0] - 1
     # --- backwards through the steps, from S to 0
@@ -968,6 +976,9 @@ def _traced_node(S, x, y, ql, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg
     vs = 0.0
     e = -1.0
     slid = False
+    crx = 0.0  # the previous step's return correction and length (exact_march.bdf2_step)
+    cry = 0.0
+    hp = 0.0
     while S - sc > 1e-15:
         k = int(math.floor(sc / H + 1e-9))
         if k > K - 1:
@@ -997,8 +1008,11 @@ def _traced_node(S, x, y, ql, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg
         ry = s * tx + c * ty + 0.5 * hs * (sy1 + ph * Xn)
         last = S - nxt <= 1e-15
         q = ql if last else qz_at(pk, pw, Xn, Yn, a, b, rect)
-        zx, zy, e, slid = _friction(fk, fw, rx, ry, q, kx, ky, hs, tol, slid)
-        vs = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs
+        rot = _rotates(fk, pgm, ppm, kx, ky)
+        zx, zy, e, slid, vs = _friction2(fk, fw, rx, ry, crx, cry, hp, c, s, hs, q, kx, ky, tol, slid, rot)
+        crx = zx - rx
+        cry = zy - ry
+        hp = hs
         X, Y = Xn, Yn
         sc = nxt
     if not entered and init_mode == 0 and S <= 1e-15:
@@ -1314,7 +1328,8 @@ def solve_exact_transient(
     """Transient of the exact theory for slips given against s (linear between ``s_knots``, m;
     held after the last knot), from the undeformed tyre or, with ``initial = ("steady", (σx, σy,
     ϕγ, ϕψ))``, from the steady state of other slips. Rigid carcass (Ch. 5). Vanishing sliding
-    reproduces (5.22)-(5.26); limited friction adds the return mapping at every step.
+    reproduces (5.22)-(5.26); limited friction adds the return mapping at every step (of the
+    BDF2 trial where the sliding direction rotates, :func:`~patchviz.core.exact_march.bdf2_step`).
     ``n_out`` output distances on [0, distance]; the program is sampled with the grid's step H
     (σ linear, ϕγ and ϕψ constant over each step). The march shortens H so that every output
     falls on a step while there are fewer outputs than steps (the travelling edge (5.19) then

@@ -16,7 +16,10 @@ only. So instead of retracing each node's circle (O(n) work per node), the route
    ends at a tangency smooth in τ), and samples every arc from its entry at equal steps H of
    the travelled distance;
 3. marches (5.4c) along every arc once, with the exponential trapezoid rule and the friction
-   law's return mapping at every step (as :mod:`patchviz.core.exact` did per node);
+   law's return mapping at every step (as :mod:`patchviz.core.exact` did per node); where the
+   sliding direction rotates (spin, an anisotropic tread) a sliding sample whose predecessor
+   slid takes the return mapping of the BDF2 trial (:func:`bdf2_step`), as the classic march
+   does along its rows: second order along the arcs;
 4. interpolates to the nodes of the (ξ, η) grid: linear in τ between the two nearest circles of
    the node's band (never across a band edge, so the jump on C3 stays sharp) and linear along
    each arc at the node's fraction Σ/L of its arc length; a sliding node is put back on its own
@@ -41,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .laws.friction.compiled import aniso_return_lambda, return_map_s, unpack
+from .laws.friction.compiled import VELOCITY, aniso_return_lambda, return_map2_s, return_map_s, unpack
 from .laws.pressure.compiled import qz_at
 
 MIN_CIRCLES = 4  # circles per band beyond those of the spacing, at least
@@ -453,7 +456,19 @@ def _sample_pressure(px, py, pk, pw, a, b, rect):  # pragma: no cover
 def friction_step(fk, fw, tx, ty, q, kx, ky, h, tol, sl):  # pragma: no cover
     """The friction law (fk, fw) at one step (2.2), (2.3): (ux, uy, excess, sliding), with the
     excess |K u_t| − (limit of adhesion) (adhesion when <= tol) and the pressure q (Pa). The
-    Coulomb kind is written out (exact return mapping); the others call :func:`return_map`."""
+    Coulomb kind is written out (exact return mapping); the others call :func:`return_map`.
+    The plain (first-order) step: :func:`friction_step2` without its BDF2 trial."""
+    return friction_step2(fk, fw, tx, ty, tx, ty, False, q, kx, ky, h, tol, sl)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def friction_step2(fk, fw, tx, ty, bx, by, use_b, q, kx, ky, h, tol, sl):  # pragma: no cover
+    """:func:`friction_step` with the second-order (BDF2) friction step: the adhesion test and
+    the excess read the one-step trial t = (tx, ty) (m) as (2.2a) does; with ``use_b`` a sliding
+    bristle is the return mapping of the BDF2 trial b = (bx, by) (m, :func:`bdf2_coefficients`)
+    instead of t, unless b lies inside the sliding bound (re-adhesion within the step: the plain
+    step), for the rate-independent laws (the speed-dependent one keeps the plain step, as the
+    classic march does, :func:`patchviz.core.laws.friction.compiled.return_map2_s`)."""
     if fk == 0:
         mu = fw[0]
         if mu == math.inf:  # vanishing sliding: always adhesion (and no inf·0 at the trailing edge)
@@ -464,14 +479,48 @@ def friction_step(fk, fw, tx, ty, q, kx, ky, h, tol, sl):  # pragma: no cover
             return 0.0, 0.0, e, e > tol
         if e <= tol:
             return tx, ty, e, False
+        if use_b:
+            bn = math.sqrt((kx * bx) ** 2 + (ky * by) ** 2)
+            if bn > lim:
+                if kx == ky:
+                    r = lim / bn
+                    return bx * r, by * r, e, True
+                lam = aniso_return_lambda(bx, by, kx, ky, lim)
+                return bx / (1.0 + lam * kx), by / (1.0 + lam * ky), e, True
         if kx == ky:
             r = lim / (e + lim)
             return tx * r, ty * r, e, True
         lam = aniso_return_lambda(tx, ty, kx, ky, lim)
         return tx / (1.0 + lam * kx), ty / (1.0 + lam * ky), e, True
     p0, p1, p2, p3, p4 = unpack(fw)
+    if use_b and fk != VELOCITY:  # return_map2_s forms b = t + c/3: hand it c = 3 (b − t)
+        cx = 3.0 * (bx - tx)
+        cy = 3.0 * (by - ty)
+        ux, uy, e, sl2, _, _, _, _ = return_map2_s(
+            fk, p0, p1, p2, p3, p4, tx, ty, cx, cy, q, kx, ky, h, tol, sl, False, True
+        )
+        return ux, uy, e + tol, sl2
     ux, uy, e, sl2, _, _, _, _ = return_map_s(fk, p0, p1, p2, p3, p4, tx, ty, q, kx, ky, h, tol, sl, False)
     return ux, uy, e + tol, sl2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def bdf2_coefficients(h, h_prev):  # pragma: no cover
+    """(b, β) of the BDF2 step of length h (m) after a step of h_prev (m), variable step
+    ω = h/h_prev: 3u+ − 4u + u− = 2h(...) for ω = 1, in general
+    u+ − (1 + b) u + b u− = β h (r+ + v̄s+), b = ω²/(1 + 2ω), β = (1 + ω)/(1 + 2ω).
+
+    In the closest-point form the trial is t_B = t + b R c, t the one-step trial of the
+    exponential trapezoid rule, c = u − t the previous step's return correction and R = Rϕψ(h)
+    the rotation of the step (the march of (5.4c) rotates the deflection: in the co-rotating
+    frame the equation is that of a row of the classic theory), exact to second order for a slip
+    velocity linear along the step; β h is the step of the sliding speed |v̄s| = |u − t_B|/(β h).
+    b = 1/3, β = 2/3 for equal steps (:func:`patchviz.core.laws.friction.compiled.bdf2_trial`)."""
+    if h_prev <= 0.0:
+        return 0.0, 1.0
+    w = h / h_prev
+    d = 1.0 / (1.0 + 2.0 * w)
+    return w * w * d, (1.0 + w) * d
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -483,7 +532,35 @@ def _trapezoid_step(zx, zy, X0, Y0, X1, Y1, sx0, sy0, sx1, sy1, ph, c, s, hs):  
     return c * tx - s * ty + 0.5 * hs * (sx1 - ph * Y1), s * tx + c * ty + 0.5 * hs * (sy1 + ph * X1)
 
 
-NS = 5  # per sample: ux, uy (m), excess (Pa), limit ratio |K u|/q if sliding (else 0), 1 if sliding
+# per sample: ux, uy (m), excess (Pa), limit ratio |K u|/q if sliding (else 0), 1 if sliding, and
+# the return correction u − t (m, 0 in adhesion) of the step that led there with its length h (m):
+# what the next BDF2 step of the bristle reads (:func:`bdf2_coefficients`)
+NS = 8
+
+
+@njit(cache=True, nogil=True, inline="always")
+def rotates(fk, pg, pp, kx, ky):  # pragma: no cover
+    """Whether the sliding direction can rotate along the arcs (spin or an anisotropic tread) and
+    the law takes the BDF2 step there (not the speed-dependent one, as in the classic march)."""
+    return fk != VELOCITY and (pg != 0.0 or pp != 0.0 or kx != ky)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def bdf2_step(fk, fw, rx, ry, cx, cy, hp, c, s, hs, q, kx, ky, tol, sl, rot):  # pragma: no cover
+    """The friction step after the exponential trapezoid trial (rx, ry) (m) of a step hs (m) with
+    the rotation (c, s) = (cos, sin)(ϕψ hs): with ``rot`` and a previous sliding step of the
+    bristle (correction (cx, cy) ≠ 0, of length hp), the BDF2 step (:func:`friction_step2`,
+    :func:`bdf2_coefficients`), else the plain one. Returns (ux, uy, excess, sliding, |v̄s|)."""
+    if rot and (cx != 0.0 or cy != 0.0) and hp > 0.0:
+        bb, beta = bdf2_coefficients(hs, hp)
+        bx = rx + bb * (c * cx - s * cy)
+        by = ry + bb * (s * cx + c * cy)
+        zx, zy, e, sl = friction_step2(fk, fw, rx, ry, bx, by, True, q, kx, ky, hs, tol, sl)
+        v = math.sqrt((zx - bx) ** 2 + (zy - by) ** 2) / (beta * hs) if sl and hs > 0.0 else 0.0
+        return zx, zy, e, sl, v
+    zx, zy, e, sl = friction_step(fk, fw, rx, ry, q, kx, ky, hs, tol, sl)
+    v = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs if hs > 0.0 else 0.0
+    return zx, zy, e, sl, v
 
 
 @njit(cache=True, nogil=True)
@@ -492,22 +569,30 @@ def march_arcs(
 ):  # pragma: no cover
     """Steady state along every arc of a family: ζ = 0 at the entry sample (BC (5.2)), then one
     step of (5.4c) and the friction law per sample. Writes S[i] = (ux, uy (m), excess (Pa),
-    |K u|/q and 1 where sliding, else 0 and 0) and, with ``store_vs``, |v̄s| to ``vs``. At an
-    exit without pressure (the parabola's trailing edge) the sample keeps the trial deflection
-    and the state of the step before: the limit from inside, which the nodes interpolate (a node
-    on the edge itself gets u = 0 from its own zero pressure)."""
+    |K u|/q and 1 where sliding, else 0 and 0, the return correction u − t (m) and the step
+    (m)) and, with ``store_vs``, |v̄s| to ``vs``. Where the sliding direction can rotate
+    (:func:`rotates`) a sliding sample whose predecessor slid takes the BDF2 step, with variable
+    step for a shorter last step to the exit (:func:`bdf2_step`): second order along the arcs,
+    as the classic march along its rows. At an exit without pressure (the parabola's trailing
+    edge) the sample keeps the trial deflection and the state of the step before: the limit
+    from inside, which the nodes interpolate (a node on the edge itself gets u = 0 from its own
+    zero pressure)."""
     ph = pg + pp
+    rot = rotates(fk, pg, pp, kx, ky)
     for k in range(smp_first.shape[0] - 1):
         i0 = smp_first[k]
         i1 = smp_first[k + 1]
         zx = 0.0
         zy = 0.0
+        cx = 0.0  # return correction u − t of the previous step (0 in adhesion)
+        cy = 0.0
+        hp = 0.0  # its step
         sl = False
         S[i0, 0] = 0.0
         S[i0, 1] = 0.0
         S[i0, 2] = -1.0
-        S[i0, 3] = 0.0
-        S[i0, 4] = 0.0
+        for j in range(3, NS):
+            S[i0, j] = 0.0
         if store_vs:
             vs[i0] = 0.0
         hs = arc_h[k]
@@ -527,7 +612,10 @@ def march_arcs(
                 if store_vs:
                     vs[i] = vs[i - 1]
                 continue
-            zx, zy, e, sl = friction_step(fk, fw, rx, ry, q[i], kx, ky, hs, tol, sl)
+            zx, zy, e, sl, v = bdf2_step(fk, fw, rx, ry, cx, cy, hp, c, s, hs, q[i], kx, ky, tol, sl, rot)
+            cx = zx - rx
+            cy = zy - ry
+            hp = hs
             S[i, 0] = zx
             S[i, 1] = zy
             S[i, 2] = e
@@ -537,8 +625,11 @@ def march_arcs(
             else:
                 S[i, 3] = 0.0
                 S[i, 4] = 0.0
+            S[i, 5] = cx
+            S[i, 6] = cy
+            S[i, 7] = hs
             if store_vs:
-                vs[i] = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs
+                vs[i] = v
 
 
 @njit(cache=True, nogil=True)
@@ -684,7 +775,9 @@ def arc_step(
     so that the curvature of the path adds no error. A bristle that
     entered during the step starts from ζ = 0 at the entry (BC (5.2)). Then one step of (5.4c)
     by the exponential trapezoid rule and the friction law's return mapping, as in
-    :func:`march_arcs` (also at a zero-pressure exit)."""
+    :func:`march_arcs` (also at a zero-pressure exit): where the sliding direction can rotate, a
+    bristle that slid at its previous step takes the BDF2 step with that step's correction
+    and length (carried in S, interpolated with the state; variable step for dh < H)."""
     ph = pg + pp
     t1 = dh / H
     sx1 = sxa + t1 * (sxb - sxa)
@@ -693,6 +786,7 @@ def arc_step(
     sr = math.sin(pp * dh)
     bc, bs, g1, g2 = _back_coef(pg, dh)
     full = dh == H
+    rot = rotates(fk, pg, pp, kx, ky)
     for k in range(smp_first.shape[0] - 1):
         i0 = smp_first[k]
         i1 = smp_first[k + 1]
@@ -701,8 +795,8 @@ def arc_step(
         S1[i0, 0] = 0.0
         S1[i0, 1] = 0.0
         S1[i0, 2] = -1.0
-        S1[i0, 3] = 0.0
-        S1[i0, 4] = 0.0
+        for m in range(3, NS):
+            S1[i0, m] = 0.0
         vs[i0] = 0.0
         for i in range(i0 + 1, i1):
             j = i - i0
@@ -720,6 +814,9 @@ def arc_step(
                 X0 = px[i0]
                 Y0 = py[i0]
                 sl = False
+                cx = 0.0
+                cy = 0.0
+                hp = 0.0
             else:
                 hs = dh
                 c2 = cr
@@ -732,6 +829,9 @@ def arc_step(
                     X0 = px[i - 1]
                     Y0 = py[i - 1]
                     sl = S0[i - 1, 4] > 0.5
+                    cx = S0[i - 1, 5]
+                    cy = S0[i - 1, 6]
+                    hp = S0[i - 1, 7]
                 else:
                     X0 = bc * px[i] + bs * py[i] + g1
                     Y0 = -bs * px[i] + bc * py[i] + g2
@@ -754,6 +854,9 @@ def arc_step(
                         zx -= cj * dx - sj * dy
                         zy -= sj * dx + cj * dy
                     sl = S0[ia if f < 0.5 else ib, 4] > 0.5
+                    cx = (1.0 - f) * S0[ia, 5] + f * S0[ib, 5]
+                    cy = (1.0 - f) * S0[ia, 6] + f * S0[ib, 6]
+                    hp = (1.0 - f) * S0[ia, 7] + f * S0[ib, 7]
             rx, ry = _trapezoid_step(zx, zy, X0, Y0, px[i], py[i], sx0, sy0, sx1, sy1, ph, c2, s2, hs)
             if j == n and q[i] <= 0.0:  # zero-pressure exit: the limit from inside (march_arcs)
                 S1[i, 0] = rx
@@ -762,7 +865,7 @@ def arc_step(
                     S1[i, m] = S1[i - 1, m]
                 vs[i] = vs[i - 1]
                 continue
-            zx, zy, e, sl = friction_step(fk, fw, rx, ry, q[i], kx, ky, hs, tol, sl)
+            zx, zy, e, sl, v = bdf2_step(fk, fw, rx, ry, cx, cy, hp, c2, s2, hs, q[i], kx, ky, tol, sl, rot)
             S1[i, 0] = zx
             S1[i, 1] = zy
             S1[i, 2] = e
@@ -772,7 +875,10 @@ def arc_step(
             else:
                 S1[i, 3] = 0.0
                 S1[i, 4] = 0.0
-            vs[i] = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs if hs > 0.0 else 0.0
+            S1[i, 5] = zx - rx
+            S1[i, 6] = zy - ry
+            S1[i, 7] = hs
+            vs[i] = v
 
 
 @njit(cache=True, nogil=True)
