@@ -448,7 +448,7 @@ def _integrate(
         rx = c * tx - s * ty + 0.5 * hs * gx
         ry = s * tx + c * ty + 0.5 * hs * gy
         q = qlim_end if j == n - 1 else qz_at(pk, pw, Xn, Yn, a, b, rect)
-        zx, zy, e, sl, vs = _friction2(fk, fw, rx, ry, cx, cy, hs, c, s, hs, q, kx, ky, tol, sl, rot)
+        zx, zy, e, sl, vs = _friction2(fk, fw, rx, ry, cx, cy, hs, c, s, hs, q, kx, ky, tol, sl, rot, True)
         cx = zx - rx
         cy = zy - ry
         X, Y, fx, fy = Xn, Yn, gx, gy
@@ -1009,7 +1009,9 @@ def _traced_node(S, x, y, ql, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg
         last = S - nxt <= 1e-15
         q = ql if last else qz_at(pk, pw, Xn, Yn, a, b, rect)
         rot = _rotates(fk, pgm, ppm, kx, ky)
-        zx, zy, e, slid, vs = _friction2(fk, fw, rx, ry, crx, cry, hp, c, s, hs, q, kx, ky, tol, slid, rot)
+        zx, zy, e, slid, vs = _friction2(
+            fk, fw, rx, ry, crx, cry, hp, c, s, hs, q, kx, ky, tol, slid, rot, True
+        )
         crx = zx - rx
         cry = zy - ry
         hp = hs

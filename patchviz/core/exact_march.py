@@ -49,6 +49,7 @@ from .laws.pressure.compiled import qz_at
 
 MIN_CIRCLES = 4  # circles per band beyond those of the spacing, at least
 MIN_STEPS = 4  # steps per arc at least
+_THIRD = 1.0 / 3.0
 _BISECT = 56  # bisection steps for an intersection of a circle with the boundary (to round-off)
 
 
@@ -546,20 +547,28 @@ def rotates(fk, pg, pp, kx, ky):  # pragma: no cover
 
 
 @njit(cache=True, nogil=True, inline="always")
-def bdf2_step(fk, fw, rx, ry, cx, cy, hp, c, s, hs, q, kx, ky, tol, sl, rot):  # pragma: no cover
+def bdf2_step(fk, fw, rx, ry, cx, cy, hp, c, s, hs, q, kx, ky, tol, sl, rot, want_v):  # pragma: no cover
     """The friction step after the exponential trapezoid trial (rx, ry) (m) of a step hs (m) with
     the rotation (c, s) = (cos, sin)(ϕψ hs): with ``rot`` and a previous sliding step of the
     bristle (correction (cx, cy) ≠ 0, of length hp), the BDF2 step (:func:`friction_step2`,
-    :func:`bdf2_coefficients`), else the plain one. Returns (ux, uy, excess, sliding, |v̄s|)."""
+    :func:`bdf2_coefficients`), else the plain one. Returns (ux, uy, excess, sliding, |v̄s|),
+    |v̄s| (m/m) only with ``want_v`` (else 0)."""
+    v = 0.0
     if rot and (cx != 0.0 or cy != 0.0) and hp > 0.0:
-        bb, beta = bdf2_coefficients(hs, hp)
+        if hp == hs:  # equal steps (all but the last one of an arc)
+            bb = _THIRD
+            beta = 2.0 * _THIRD
+        else:
+            bb, beta = bdf2_coefficients(hs, hp)
         bx = rx + bb * (c * cx - s * cy)
         by = ry + bb * (s * cx + c * cy)
         zx, zy, e, sl = friction_step2(fk, fw, rx, ry, bx, by, True, q, kx, ky, hs, tol, sl)
-        v = math.sqrt((zx - bx) ** 2 + (zy - by) ** 2) / (beta * hs) if sl and hs > 0.0 else 0.0
+        if want_v and sl and hs > 0.0:
+            v = math.sqrt((zx - bx) ** 2 + (zy - by) ** 2) / (beta * hs)
         return zx, zy, e, sl, v
     zx, zy, e, sl = friction_step(fk, fw, rx, ry, q, kx, ky, hs, tol, sl)
-    v = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs if hs > 0.0 else 0.0
+    if want_v and hs > 0.0:
+        v = math.sqrt((zx - rx) ** 2 + (zy - ry) ** 2) / hs
     return zx, zy, e, sl, v
 
 
@@ -612,7 +621,9 @@ def march_arcs(
                 if store_vs:
                     vs[i] = vs[i - 1]
                 continue
-            zx, zy, e, sl, v = bdf2_step(fk, fw, rx, ry, cx, cy, hp, c, s, hs, q[i], kx, ky, tol, sl, rot)
+            zx, zy, e, sl, v = bdf2_step(
+                fk, fw, rx, ry, cx, cy, hp, c, s, hs, q[i], kx, ky, tol, sl, rot, store_vs
+            )
             cx = zx - rx
             cy = zy - ry
             hp = hs
@@ -865,7 +876,9 @@ def arc_step(
                     S1[i, m] = S1[i - 1, m]
                 vs[i] = vs[i - 1]
                 continue
-            zx, zy, e, sl, v = bdf2_step(fk, fw, rx, ry, cx, cy, hp, c2, s2, hs, q[i], kx, ky, tol, sl, rot)
+            zx, zy, e, sl, v = bdf2_step(
+                fk, fw, rx, ry, cx, cy, hp, c2, s2, hs, q[i], kx, ky, tol, sl, rot, True
+            )
             S1[i, 0] = zx
             S1[i, 1] = zy
             S1[i, 2] = e
