@@ -592,7 +592,6 @@ def _step_terms(pp, hs):  # pragma: no cover
     return c, s, hs * f1, hs * f2
 
 
-
 # per sample: ux, uy (m), excess (Pa), limit ratio |K u|/q if sliding (else 0), 1 if sliding, and
 # the return correction u − t (m, 0 in adhesion) of the step that led there with its length h (m):
 # what the next BDF2 step of the bristle reads (:func:`bdf2_coefficients`)
