@@ -522,15 +522,7 @@ def _steady_samples(spx, spy, q, sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect
         ux, uy, v, e, _, _ = _steady_point(
             spx[i], spy[i], sx, sy, pg, pp, kx, ky, fk, fw, tol, a, b, rect, pk, pw, q[i], h
         )
-        S[i, 0] = ux
-        S[i, 1] = uy
-        S[i, 2] = e
-        if e > tol and q[i] > 0.0:
-            S[i, 3] = math.sqrt((kx * ux) ** 2 + (ky * uy) ** 2) / q[i]
-            S[i, 4] = 1.0
-        else:
-            S[i, 3] = 0.0
-            S[i, 4] = 0.0
+        exact_march.store_sample(S, i, ux, uy, e, q[i], kx, ky, tol)
         vs[i] = v
 
 

@@ -631,6 +631,21 @@ def bdf2_step(fk, fw, rx, ry, cx, cy, hp, c, s, hs, q, kx, ky, tol, sl, rot, wan
     return zx, zy, e, sl, v
 
 
+@njit(cache=True, nogil=True, inline="always")
+def store_sample(S, i, zx, zy, e, q, kx, ky, tol):  # pragma: no cover
+    """Sample i's state S[i, :5]: ux, uy (m), excess e (Pa), and where it slides (e > tol on a
+    loaded bristle, q > 0 Pa) its limit ratio |K u|/q and 1, else 0 and 0."""
+    S[i, 0] = zx
+    S[i, 1] = zy
+    S[i, 2] = e
+    if e > tol and q > 0.0:
+        S[i, 3] = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2) / q
+        S[i, 4] = 1.0
+    else:
+        S[i, 3] = 0.0
+        S[i, 4] = 0.0
+
+
 @njit(cache=True, nogil=True)
 def march_arcs(
     smp_first, s_in, s_out, arc_h, px, py, q, sx, sy, pg, pp, kx, ky, fk, fw, tol, S, vs, store_vs
@@ -688,15 +703,7 @@ def march_arcs(
             cx = zx - rx
             cy = zy - ry
             hp = hs
-            S[i, 0] = zx
-            S[i, 1] = zy
-            S[i, 2] = e
-            if e > tol and q[i] > 0.0:
-                S[i, 3] = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2) / q[i]
-                S[i, 4] = 1.0
-            else:
-                S[i, 3] = 0.0
-                S[i, 4] = 0.0
+            store_sample(S, i, zx, zy, e, q[i], kx, ky, tol)
             S[i, 5] = cx
             S[i, 6] = cy
             S[i, 7] = hs
@@ -959,15 +966,7 @@ def arc_step(
             zx, zy, e, sl, v = bdf2_step(
                 fk, fw, rx, ry, cx, cy, hp, c2, s2, hs, q[i], kx, ky, tol, sl, rot, True
             )
-            S1[i, 0] = zx
-            S1[i, 1] = zy
-            S1[i, 2] = e
-            if e > tol and q[i] > 0.0:
-                S1[i, 3] = math.sqrt((kx * zx) ** 2 + (ky * zy) ** 2) / q[i]
-                S1[i, 4] = 1.0
-            else:
-                S1[i, 3] = 0.0
-                S1[i, 4] = 0.0
+            store_sample(S1, i, zx, zy, e, q[i], kx, ky, tol)
             S1[i, 5] = zx - rx
             S1[i, 6] = zy - ry
             S1[i, 7] = hs
