@@ -303,7 +303,7 @@ def test_students_follow_the_lecturer_explore_and_rejoin(klass):
             assert time.perf_counter() - t0 < 1.0
             assert _value(s, SIGMA_Y) == pytest.approx(0.2) and _value(s, MU) == pytest.approx(0.8)
         # one state, one frame: the tabs of the class hold the same result (solved once)
-        for p in (p1, p2):
+        for p in (lpanel, p1, p2):
             assert p.session.worker.wait_idle(TIMEOUT)
         assert p1.session.frames is p2.session.frames is lpanel.session.frames is not None
         assert p1.session.last_result is p2.session.last_result is lpanel.session.last_result

@@ -199,6 +199,7 @@ class FrameCache:
         self._size = size
         self._runs: list[tuple[Any, Any]] = []  # (transient scenario, run), newest last
         self._building: list[tuple[Any, threading.Event]] = []  # runs being computed
+        self._making: list[tuple[tuple, threading.Event]] = []  # frames being built
 
     def run(self, scn: Scenario, build: Callable[[], Any]) -> Any:
         """The transient run of ``scn`` (a scenario equal to one already run: its run), else
@@ -227,18 +228,32 @@ class FrameCache:
             mine.set()
 
     def get(self, scn: Scenario, grid: Any, display: Any, build: Callable[[], Any]) -> Any:
+        """The (result, scene) of ``scn`` (this object) on ``grid`` with ``display``, else
+        ``build()``; while one tab builds it, the others that need the same wait for it."""
         key = (id(scn), tuple(grid), display)
-        with self._lock:
-            hit = self._items.get(key)
-            if hit is not None and hit[0] is scn:  # the object itself is kept: its id is not reused
-                return hit[1]
-        value = build()
-        with self._lock:
-            self._items.pop(key, None)
-            self._items[key] = (scn, value)
-            while len(self._items) > self._size:
-                self._items.pop(next(iter(self._items)))
-        return value
+        while True:
+            with self._lock:
+                hit = self._items.get(key)
+                if hit is not None and hit[0] is scn:  # the object itself is kept: its id is not reused
+                    return hit[1]
+                busy = next((ev for k, ev in self._making if k == key), None)
+                if busy is None:
+                    mine = threading.Event()
+                    self._making.append((key, mine))
+                    break
+            busy.wait(RUN_WAIT)
+        try:
+            value = build()
+            with self._lock:
+                self._items.pop(key, None)
+                self._items[key] = (scn, value)
+                while len(self._items) > self._size:
+                    self._items.pop(next(iter(self._items)))
+            return value
+        finally:
+            with self._lock:
+                self._making = [kv for kv in self._making if kv[1] is not mine]
+            mine.set()
 
 
 class SweepCache:
