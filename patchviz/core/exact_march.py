@@ -820,16 +820,8 @@ def steady_batch(sel, sx, sy, pg, pp, smp_first, s_in, s_out, arc_h, spx, spy, q
 def _back_coef(pg, h):  # pragma: no cover
     """Coefficients of the exact kinematic step of length −h (5.8b), (5.9a) with constant ϕγ:
     the point h back of (x, y) is (c x + s y + g1, −s x + c y + g2)."""
-    th = -pg * h
-    c = math.cos(th)
-    s = math.sin(th)
-    if abs(th) < 1e-4:
-        f1 = 1.0 - th * th / 6.0
-        f2 = th / 2.0 - th * th * th / 24.0
-    else:
-        f1 = s / th
-        f2 = (1.0 - c) / th
-    return c, s, h * f1, -h * f2
+    c, s, hf1, hf2 = _step_terms(-pg, h)
+    return c, s, hf1, -hf2
 
 
 @njit(cache=True, nogil=True)
