@@ -266,3 +266,31 @@ def test_kernel_matches_python_reference():
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-18)
     r = march(RECT, sx, sy, ph, g)
     np.testing.assert_allclose(r["Fy"], outs[0][0][:, 1])
+
+
+def test_edges_and_adhesion_share_from_a_known_excess():
+    """The compiled edge finder and adhesion share on a hand-made excess field: crossings at
+    known fractions of their cells, the k-th crossing of adjacent rows joined, lines broken
+    where a row lacks one, and the area share of the adhering cells."""
+    from patchviz.core.result import adhesion_fraction_from_excess, edges_from_excess
+
+    p = table_6_1("rectangular")
+    g = make_grid(p, 10, 6)
+    e = -np.ones(g.shape)  # all adhering
+    e[0:3, 4:] = 1.0  # rows 0-2: sliding from between nodes 3 and 4 (t = 0.5)
+    e[4:6, 2:5] = 3.0  # rows 4-5: sliding between nodes 1|2 (t = 0.25), re-adhesion 4|5 (t = 0.75)
+    e[4:6, 7:] = 1.0  # ... and a second sliding zone from 6|7 (t = 0.5)
+    edges = edges_from_excess(g, e)
+    kinds = [(ed.kind, ed.points.shape[0]) for ed in edges]
+    assert kinds == [("sliding", 3), ("sliding", 2), ("sliding", 2), ("adhesion", 2)]
+    h = g.h[0]
+    xs = [ed.points[0, 0] for ed in edges]
+    assert np.allclose(xs, p.a - h * np.array([3.5, 1.25, 6.5, 4.75]), rtol=0, atol=1e-15)
+    assert np.allclose(edges[0].points[:, 1], g.eta[0:3]) and np.allclose(edges[1].points[:, 1], g.eta[4:6])
+    # the adhering share: rows 0-2 adhere over 3.5 of 10 cells, row 3 over all, rows 4-5 over
+    # 1 + 0.25 + 0.25 + 1 + 0.5 = 3 cells; every row has the same area here
+    share = (3 * 3.5 + 10.0 + 2 * (1.25 + 0.25 + 1.5)) / (6 * 10.0)
+    assert math.isclose(float(adhesion_fraction_from_excess(g, e)), share, rel_tol=1e-14)
+    batch = adhesion_fraction_from_excess(g, np.stack([e, -np.ones(g.shape), np.ones(g.shape)]))
+    assert np.allclose(batch, [share, 1.0, 0.0], rtol=1e-14)
+    assert edges_from_excess(g, -np.ones(g.shape)) == []

@@ -16,6 +16,11 @@ import numpy as np
 from .grid import PatchGrid
 from .params import TyreParams
 
+try:  # numba is a runtime dependency; the guard only keeps import errors readable
+    from numba import njit
+except ImportError as exc:  # pragma: no cover
+    raise ImportError("patchviz needs numba: pip install numba") from exc
+
 EDGE_KINDS = ("leading", "trailing", "sliding", "adhesion")
 
 
@@ -191,26 +196,68 @@ def edges_from_excess(grid: PatchGrid, excess: np.ndarray, tol: float = 0.0) -> 
 
     e <= tol means adhesion (2.2a). A sliding edge (2.22) is where e crosses 0 upwards along ξ,
     an adhesion edge where it crosses downwards; the crossing is located by linear interpolation
-    between nodes. The k-th crossing of a kind in adjacent rows is joined into one polyline.
+    between nodes. The k-th crossing of a kind in adjacent rows is joined into one polyline
+    (as :func:`row_polylines`), all in one compiled pass over the nodes.
     """
-    e = np.asarray(excess, dtype=float)
-    slide = e > tol
-    out: list[Edge] = []
-    for kind, cross in (
-        ("sliding", ~slide[:, :-1] & slide[:, 1:]),
-        ("adhesion", slide[:, :-1] & ~slide[:, 1:]),
-    ):
-        rows, cols = np.nonzero(cross)
-        if rows.size == 0:
-            continue
-        e0 = e[rows, cols] - tol
-        e1 = e[rows, cols + 1] - tol
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(e0 != e1, e0 / (e0 - e1), 0.5)
-        t = np.clip(t, 0.0, 1.0)
-        xi = grid.xi[rows, cols] + t * grid.h[rows]
-        out += row_polylines(kind, rows, grid.xL[rows] - xi, grid.eta[rows])
-    return out
+    e = np.ascontiguousarray(excess, dtype=float)
+    if e.ndim != 2 or e.shape != grid.shape:
+        raise ValueError(f"excess has shape {e.shape}; valid: the grid's node shape {grid.shape}")
+    pts, starts, kinds = _crossing_lines(e, float(tol), grid.xi, grid.h, grid.xL, grid.eta)
+    return [Edge(_LINE_KINDS[kinds[i]], pts[starts[i] : starts[i + 1]]) for i in range(kinds.size)]
+
+
+_LINE_KINDS = ("sliding", "adhesion")
+
+
+@njit(cache=True, nogil=True)
+def _crossing_lines(e, tol, xi, h, xL, eta):  # pragma: no cover - compiled
+    """Polylines of the sign changes of e − tol along each row: (points (N, 2) of (x, y) in m,
+    line starts (M + 1,), line kinds (M,), 0 sliding / 1 adhesion), ordered by kind, then the
+    rank of the crossing within its row, then the row; a line breaks where a row lacks it."""
+    n_eta, n = e.shape
+    cx = np.empty((2, n_eta, n))
+    cnt = np.zeros((2, n_eta), dtype=np.int64)
+    for r in range(n_eta):
+        for j in range(n - 1):
+            e0 = e[r, j] - tol
+            e1 = e[r, j + 1] - tol
+            s0 = e0 > 0.0
+            s1 = e1 > 0.0
+            if s0 == s1:
+                continue
+            k = 0 if s1 else 1  # sliding starts (upwards) / adhesion starts (downwards)
+            t = e0 / (e0 - e1) if e0 != e1 else 0.5
+            t = min(max(t, 0.0), 1.0)
+            cx[k, r, cnt[k, r]] = xL[r] - (xi[r, j] + t * h[r])
+            cnt[k, r] += 1
+    total = 0
+    for k in range(2):
+        for r in range(n_eta):
+            total += cnt[k, r]
+    pts = np.empty((total, 2))
+    starts = np.zeros(total + 1, dtype=np.int64)
+    kinds = np.zeros(total, dtype=np.int64)
+    m = 0
+    p = 0
+    for k in range(2):
+        top = 0
+        for r in range(n_eta):
+            top = max(top, cnt[k, r])
+        for rank in range(top):
+            prev = -2
+            for r in range(n_eta):
+                if cnt[k, r] <= rank:
+                    continue
+                if r != prev + 1:  # a new line
+                    starts[m] = p
+                    kinds[m] = k
+                    m += 1
+                pts[p, 0] = cx[k, r, rank]
+                pts[p, 1] = eta[r]
+                p += 1
+                prev = r
+    starts[m] = p
+    return pts, starts[: m + 1], kinds[:m]
 
 
 def row_polylines(kind: str, rows: np.ndarray, x: np.ndarray, y: np.ndarray) -> list[Edge]:
@@ -236,13 +283,38 @@ def adhesion_fraction_from_excess(grid: PatchGrid, excess: np.ndarray, tol: floa
     ``excess`` is (..., n_eta, n_xi + 1). In each cell the adhesion share is 1 or 0 when both
     nodes agree and the linearly interpolated share where e changes sign.
     """
-    e = np.asarray(excess, dtype=float) - tol
-    e0, e1 = e[..., :-1], e[..., 1:]
-    a0, a1 = e0 <= 0.0, e1 <= 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(e0 != e1, e0 / (e0 - e1), 0.5)
-    t = np.clip(t, 0.0, 1.0)
-    share = np.where(a0 & a1, 1.0, np.where(~a0 & ~a1, 0.0, np.where(a0, t, 1.0 - t)))
-    row_len = share.mean(-1)  # fraction of each row
-    row_area = grid.xiT * grid.width
-    return (row_len * row_area).sum(-1) / row_area.sum()
+    e = np.asarray(excess, dtype=float)
+    if e.shape[-2:] != grid.shape:
+        raise ValueError(f"excess has shape {e.shape}; valid: (..., {grid.shape[0]}, {grid.shape[1]})")
+    lead = e.shape[:-2]
+    e3 = np.ascontiguousarray(e.reshape((-1,) + grid.shape))
+    row_area = np.ascontiguousarray(grid.xiT * grid.width)
+    out = _adhesion_share(e3, float(tol), row_area)
+    return out.reshape(lead) if lead else np.asarray(out[0])
+
+
+@njit(cache=True, nogil=True)
+def _adhesion_share(e, tol, row_area):  # pragma: no cover - compiled
+    nb, n_eta, n = e.shape
+    out = np.empty(nb)
+    total = 0.0
+    for r in range(n_eta):
+        total += row_area[r]
+    for b in range(nb):
+        acc = 0.0
+        for r in range(n_eta):
+            share = 0.0
+            for j in range(n - 1):
+                e0 = e[b, r, j] - tol
+                e1 = e[b, r, j + 1] - tol
+                a0 = e0 <= 0.0
+                a1 = e1 <= 0.0
+                if a0 and a1:
+                    share += 1.0
+                elif a0 or a1:
+                    t = e0 / (e0 - e1) if e0 != e1 else 0.5
+                    t = min(max(t, 0.0), 1.0)
+                    share += t if a0 else 1.0 - t
+            acc += share / (n - 1) * row_area[r]
+        out[b] = acc / total
+    return out

@@ -217,6 +217,11 @@ def friction_face(params: TyreParams, Vr: float | None = None) -> tuple[int, np.
 
 
 def _as_batch(*vals: object) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    if all(type(v) is float or type(v) is int for v in vals):  # one point (a frame): no broadcasting
+        for name, v in zip(("sigma_x", "sigma_y", "phi"), vals):
+            if not math.isfinite(v):
+                raise ValueError(f"{name} = {v!r} is not finite; valid range: finite real numbers")
+        return (), [np.array([float(v)]) for v in vals]
     arrs = np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in vals])
     shape = arrs[0].shape
     flat = [np.ascontiguousarray(a.reshape(-1)) for a in arrs]
@@ -316,11 +321,13 @@ def solve_numerical(
         ex = r["excess"]
         adh = ex <= 0.0
         bshape = ux.shape
+
+        def node(a: np.ndarray) -> np.ndarray:
+            return a if a.shape == bshape else np.broadcast_to(a, bshape)
+
         fld = Fields(
-            xi=np.broadcast_to(grid.xi, bshape), eta=np.broadcast_to(grid.y, bshape),
-            x=np.broadcast_to(grid.x, bshape), y=np.broadcast_to(grid.y, bshape),
-            qz=np.broadcast_to(grid.qz_march, bshape), ux=ux, uy=uy, qx=params.kx * ux, qy=params.ky * uy,
-            vs=r["vs"], adhesion=adh,
+            xi=node(grid.xi), eta=node(grid.y), x=node(grid.x), y=node(grid.y), qz=node(grid.qz_march),
+            ux=ux, uy=uy, qx=params.kx * ux, qy=params.ky * uy, vs=r["vs"], adhesion=adh,
         )  # fmt: skip
         if shape == ():
             edges = edges + tuple(edges_from_excess(grid, ex))
