@@ -289,7 +289,7 @@ def sweep(
 def _check_finite(res: SteadyResult) -> None:
     for name in ("Fx", "Fy", "Mz", "adhesion_fraction"):
         a = np.asarray(getattr(res, name))
-        if not np.all(np.isfinite(a)):
+        if not (math.isfinite(float(a)) if a.ndim == 0 else np.all(np.isfinite(a))):
             raise ValueError(
                 f"the solution has non-finite {name}; check the inputs (slips and tyre parameters)"
             )

@@ -79,6 +79,11 @@ _EQ_LATERAL = (
 # ---------------------------------------------------------------------------------------- helpers
 def _slips(*values: Any) -> tuple[np.ndarray, ...]:
     """Broadcast the slip inputs to float arrays (copies); reject non-finite values."""
+    if all(type(v) is float or type(v) is int for v in values):  # one point: no broadcasting
+        if not all(math.isfinite(v) for v in values):
+            bad = next(v for v in values if not math.isfinite(v))
+            raise ValueError(f"slip inputs must be finite real numbers; got {np.asarray(bad, dtype=float)!r}")
+        return tuple(np.array(float(v)) for v in values)
     arrs = [np.asarray(v, dtype=float) for v in values]
     for a in arrs:
         if not np.all(np.isfinite(a)):
@@ -145,9 +150,17 @@ def _wants_fields(grid: PatchGrid | None, *slips: np.ndarray) -> bool:
     return grid is not None and all(np.ndim(s) == 0 for s in slips)
 
 
+def _node_array(v: Any, shape: tuple[int, int], dtype: type = float) -> np.ndarray:
+    """``v`` as an array of the node shape: an array of that shape and type computed for this
+    result is taken as it is, anything else (a scalar, a row or column) is broadcast and copied."""
+    if isinstance(v, np.ndarray) and v.shape == shape and v.dtype == dtype and v.base is None:
+        return v
+    return np.broadcast_to(np.asarray(v, dtype=dtype), shape).copy()
+
+
 def _fields(grid: PatchGrid, params: TyreParams, qz: np.ndarray, ux, uy, vs, adhesion) -> Fields:
-    ux = np.broadcast_to(np.asarray(ux, dtype=float), grid.shape).copy()
-    uy = np.broadcast_to(np.asarray(uy, dtype=float), grid.shape).copy()
+    ux = _node_array(ux, grid.shape)
+    uy = _node_array(uy, grid.shape)
     return Fields(
         xi=grid.xi,
         eta=grid.y,
@@ -158,8 +171,8 @@ def _fields(grid: PatchGrid, params: TyreParams, qz: np.ndarray, ux, uy, vs, adh
         uy=uy,
         qx=params.kx * ux,  # (2.5), (2.6) with a diagonal K_t
         qy=params.ky * uy,
-        vs=np.broadcast_to(np.asarray(vs, dtype=float), grid.shape).copy(),
-        adhesion=np.broadcast_to(np.asarray(adhesion, dtype=bool), grid.shape).copy(),
+        vs=_node_array(vs, grid.shape),
+        adhesion=_node_array(adhesion, grid.shape, bool),
     )
 
 
@@ -189,6 +202,8 @@ def _result(
     shape = np.shape(sx)
 
     def arr(v: Any) -> np.ndarray:
+        if not shape:  # one point
+            return np.array(float(v))
         return np.array(np.broadcast_to(np.asarray(v, dtype=float), shape), dtype=float)
 
     return SteadyResult(
