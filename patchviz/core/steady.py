@@ -112,11 +112,17 @@ def _march(
                 ex_o[b, j, 0] = 0.0
                 cx_o[b, j, 0] = 0.0
                 cy_o[b, j, 0] = 0.0
-            rfx = 0.0
-            rfy = 0.0
-            rmz = 0.0
+            # trapezoid sums along the row (the node at ξ = 0 has u = 0): Σ u, Σ x uy, then
+            # −½ × the last node; the cells split at a sliding edge add their difference
+            sux = 0.0
+            suy = 0.0
+            sxy = 0.0
+            dfx = 0.0  # split cells: their share − the plain trapezoid, stress units
+            dfy = 0.0
+            dmz = 0.0
             radh = 0.0
             sl = False
+            x = xl
             for i in range(1, nn):
                 xim = (i - 0.5) * hj
                 px = ux
@@ -143,31 +149,30 @@ def _march(
                 # interpolation of the excess
                 a0 = e_prev <= 0.0
                 a1 = e <= 0.0
-                qx = kx * ux
-                qy = ky * uy
+                xp = x
                 x = xl - i * hj
-                mq = x * qy - et * qx  # (2.24b) on the undeformed configuration
-                pqx = kx * px
-                pqy = ky * py
-                xp = x + hj
-                pm = xp * pqy - et * pqx
+                sux += ux
+                suy += uy
+                sxy += x * uy  # (2.24b) on the undeformed configuration: Σ (x qy − η qx)
                 if a0 and not a1:
                     t = e_prev / (e_prev - e)
                     radh += t
+                    qx = kx * ux
+                    qy = ky * uy
+                    pqx = kx * px
+                    pqy = ky * py
+                    mq = x * qy - et * qx
+                    pm = xp * pqy - et * pqx
                     kqx = pqx + t * (kx * tx - pqx)
                     kqy = pqy + t * (ky * ty - pqy)
                     km = (xp - t * hj) * kqy - et * kqx
-                    rfx += 0.5 * (t * (pqx + kqx) + (1.0 - t) * (kqx + qx))
-                    rfy += 0.5 * (t * (pqy + kqy) + (1.0 - t) * (kqy + qy))
-                    rmz += 0.5 * (t * (pm + km) + (1.0 - t) * (km + mq))
-                else:  # no sliding edge inside the cell: plain trapezoid
-                    if a0:
-                        radh += 1.0
-                    elif a1:
-                        radh += 1.0 - e_prev / (e_prev - e)
-                    rfx += 0.5 * (pqx + qx)
-                    rfy += 0.5 * (pqy + qy)
-                    rmz += 0.5 * (pm + mq)
+                    dfx += 0.5 * (kqx - (1.0 - t) * pqx - t * qx)
+                    dfy += 0.5 * (kqy - (1.0 - t) * pqy - t * qy)
+                    dmz += 0.5 * (km - (1.0 - t) * pm - t * mq)
+                elif a0:
+                    radh += 1.0
+                elif a1:
+                    radh += 1.0 - e_prev / (e_prev - e)
                 e_prev = e
                 if store:
                     ux_o[b, j, i] = ux
@@ -176,6 +181,11 @@ def _march(
                     ex_o[b, j, i] = e
                     cx_o[b, j, i] = cx
                     cy_o[b, j, i] = cy
+            tux = sux - 0.5 * ux  # trapezoid sums of ux, uy, x uy
+            tuy = suy - 0.5 * uy
+            rfx = kx * tux + dfx
+            rfy = ky * tuy + dfy
+            rmz = ky * (sxy - 0.5 * x * uy) - et * kx * tux + dmz
             aw = hj * wj
             row_o[b, j] = radh * hj
             fx += rfx * aw
