@@ -190,15 +190,21 @@ def test_domains_of_the_numerical_route_match_the_closed_form_partition() -> Non
 # ------------------------------------------------------------------------------- classic limit
 def test_exact_tends_to_classic_as_the_spins_vanish() -> None:
     """ϕγ, ϕψ → 0 (PHYSICS.md): the exact theory's difference from the classic one vanishes
-    faster than the spin effect itself; exactly at ϕγ = ϕψ = 0 they coincide."""
+    faster than the spin effect itself; exactly at ϕγ = ϕψ = 0 they coincide. With pure camber
+    spin the relative difference is of first order in ϕγ: the domain P3 (5.31c) behind the
+    jump on C3, a sliver ϕγx²/2 wide along the far side at the rear, starts again from ζ = 0
+    (measured 0.93, 0.47, 0.24 % at ϕγ = 0.6, 0.3, 0.15 1/m, on the forces' quadrature along the
+    circles about Cγ; the midpoint rule over 20 rows, whose first row lies 2.5 mm from the
+    side, did not see the sliver and gave a second-order difference)."""
     g = make_grid(RECT_INF, 60, 20)
     diffs, eps = [], np.array([0.2, 0.1, 0.05])
     for e in eps:
         pg, pp = 3.0 * e, 0.0
         rx = exact.solve_exact_closed_form(RECT_INF, 0.0, 0.0, pg, pp, grid=g, fields=False)
-        rc = solve_numerical(RECT_INF, 0.0, 0.0, pg + pp, grid=g, fields=False)  # same quadrature
+        rc = solve_numerical(RECT_INF, 0.0, 0.0, pg + pp, grid=g, fields=False)
         diffs.append(abs(float(rx.Fy - rc.Fy)) / abs(float(rc.Fy)))
-    assert fitted_order(eps, np.array(diffs)) > 1.8  # relative difference O(ϕ²): absolute O(ϕ³)
+    assert fitted_order(eps, np.array(diffs)) > 0.9  # relative difference O(ϕγ): absolute O(ϕγ²)
+    assert diffs[-1] < 3e-3
     # with translational slip and turn spin the rotation term χψAϕu keeps a first-order difference
     diffs = []
     for e in eps:

@@ -83,19 +83,23 @@ def test_varying_camber_is_traced_and_the_march_refuses_it() -> None:
 @pytest.mark.parametrize("p", [RECT, ELL], ids=["rectangle", "ellipse"])
 def test_vanishing_sliding_converges_to_5_24_at_second_order(p) -> None:
     """μ = ∞, constant inputs from the undeformed tyre: the node fields and Fy against the closed
-    forms (5.24)-(5.26) while the travelling edge crosses the patch; fitted order >= 1.8 (about 2.0
-    measured on 25 x 10 ... 200 x 80 for both shapes)."""
+    forms (5.24)-(5.26) while the travelling edge crosses the patch, Fy with the closed form on
+    the same quadrature (the samples of the circles about Cγ with their area weights,
+    :func:`patchviz.core.exact.force_points` with the run's step H); fitted order >= 1.8
+    (measured on 25 x 10 ... 200 x 80: 2.0 for the fields on both shapes, 2.0 and 1.9 for Fy on
+    the rectangle and the ellipse)."""
     p = replace(p, mu=math.inf)
     hs, e_u, e_f = [], [], []
     for n, m in ((25, 10), (50, 20), (100, 40)):
         g = make_grid(p, n, m)
         r = exact.solve_exact_transient(p, [0.0], 0.05, 0.1, PG, PP, 0.15, n_out=6, grid=g)
-        w = g.trapezoid_weights()
+        fx, fy, fw = exact.force_points(p, g, PG, step=r.step, uniform=True)
         eu, ef = [], []
         for k in (1, 2, 3, 4):
             cf = exact.transient_closed_form(p, 0.05, 0.1, PG, PP, g.x, g.y, float(r.s[k]))
             eu.append(np.quantile(np.hypot(cf["ux"] - r.ux[k], cf["uy"] - r.uy[k]), 0.99))
-            ef.append(abs(float((p.ky * cf["uy"] * w).sum()) - r.Fy[k]))
+            cs = exact.transient_closed_form(p, 0.05, 0.1, PG, PP, fx, fy, float(r.s[k]))
+            ef.append(abs(float((p.ky * cs["uy"] * fw).sum()) - r.Fy[k]))
         hs.append(exact.grid_step(g))
         e_u.append(max(eu))
         e_f.append(max(ef))

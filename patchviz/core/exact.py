@@ -30,7 +30,9 @@ Two routes:
   micro-sliding velocity. :func:`solve_exact_numerical` and, for a constant ϕγ,
   :func:`solve_exact_transient` take the same steps once along the circles about Cγ
   (:mod:`patchviz.core.exact_march`) and interpolate to the nodes: O(1) work per node (and
-  step of the transient).
+  step of the transient). Every route of a constant ϕγ integrates the forces (2.24a), (2.24b)
+  on the samples of those circles with the area element of the polar coordinates about Cγ
+  (:func:`force_points`), which keeps the jump on C3 (5.31c) off the quadrature's cells.
 
 Admissibility: the cambering centre must lie outside the patch, |ϕγ| b < 1 ((5.27), always true
 for a real wheel by (5.28)); the line model of the thin tyre has no width for the trajectories
@@ -637,8 +639,9 @@ def solve_exact_traced(
 
     Scalars or broadcastable arrays of σx, σy (-), ϕγ, ϕψ (1/m). Fields live on the nodes of the
     (ξ, η) grid of :mod:`patchviz.core.grid`; ``step`` (m, default the mean cell length) is the
-    integration step along the trajectories. Forces by the trapezoid rule in ξ and the midpoint
-    rule in η ((2.24a), (2.24b)); limited friction by the return mapping (Sect. 5.2).
+    integration step along the trajectories. Forces (2.24a), (2.24b) on the points of the march's
+    circles about Cγ, each traced on its own, with their area weights (the quadrature of
+    :func:`solve_exact_numerical`); limited friction by the return mapping (Sect. 5.2).
     """
     grid, shape, fields, h, (sx, sy, pg, pp), (px, py, qlim, w) = _steady_inputs(
         params, sigma_x, sigma_y, phi_gamma, phi_psi, grid, n_xi, n_eta, fields, step
@@ -651,12 +654,24 @@ def solve_exact_traced(
     else:
         ux = uy = vs = ex = sig = np.empty((1, 1))
         dom = np.empty((1, 1), dtype=np.int8)
-    _steady_kernel(
-        sx, sy, pg, pp, float(params.kx), float(params.ky), *friction_face(params, Vr),
-        adhesion_tolerance(params),
-        float(params.a), float(params.b), params.shape == "rectangular", *pressure_face(params),
-        px, py, qlim, w, h, bool(fields), ux, uy, vs, ex, sig, dom, out,
-    )  # fmt: skip
+    law = (float(params.kx), float(params.ky), *friction_face(params, Vr), adhesion_tolerance(params),
+           float(params.a), float(params.b), params.shape == "rectangular",
+           *pressure_face(params))  # fmt: skip
+    if fields:  # the node fields (their forces are not used)
+        _steady_kernel(sx, sy, pg, pp, *law, px, py, qlim, w, h, True, ux, uy, vs, ex, sig, dom,
+                       np.zeros((nb, 4)))  # fmt: skip
+    area = float(w.sum())
+    for g in np.unique(pg):  # forces on the samples of the march's circles, with their weights
+        sel = np.nonzero(pg == g)[0]
+        fam = _family(params, grid, float(g), h)
+        q = exact_march.sample_pressure(fam, *pressure_face(params), float(params.a), float(params.b),
+                                        params.shape == "rectangular")  # fmt: skip
+        o = np.zeros((sel.size, 4))
+        e1 = np.empty((1, 1))
+        _steady_kernel(sx[sel], sy[sel], pg[sel], pp[sel], *law, fam.px, fam.py, q, fam.weights, h, False, e1,
+                       e1, e1, e1, e1, np.empty((1, 1), dtype=np.int8), o)  # fmt: skip
+        o[:, 3] *= area / float(fam.weights.sum())
+        out[sel] = o
     return _result(params, grid, shape, sx, sy, pg, pp, out, fields, ux, uy, vs, ex, sig, dom, "numerical",
                    "exact-trajectories", EQUATIONS)  # fmt: skip
 
@@ -669,6 +684,26 @@ def march_spacing(grid: PatchGrid, step: float) -> float:
     return 3.0 * float(step)
 
 
+def _family(params: TyreParams, grid: PatchGrid, pg: float, h: float, uniform: bool = False):
+    """The circle family of ϕγ = ``pg`` for the grid and the step h (m): that of the march,
+    whose samples and area weights also carry the force integrals of the other routes."""
+    pge = 0.0 if abs(pg) < PHI_GAMMA_ZERO else float(pg)
+    return exact_march.circle_family(params.shape, float(params.a), float(params.b), pge, h,
+                                     march_spacing(grid, h), uniform)  # fmt: skip
+
+
+def force_points(
+    params: TyreParams, grid: PatchGrid, phi_gamma: float, step: float | None = None, uniform: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, weights): the points (m) and area weights (m²) on which the exact routes integrate
+    the forces (2.24a), (2.24b) for a constant ϕγ: the samples of the march's circles about Cγ
+    (:func:`~patchviz.core.exact_march.sample_weights`) for the grid and the step along them
+    (m, default the grid's :func:`grid_step`; ``uniform``: the transient's family). Read-only."""
+    check_admissible(params, phi_gamma)
+    fam = _family(params, grid, float(phi_gamma), grid_step(grid) if step is None else float(step), uniform)
+    return fam.px, fam.py, fam.weights
+
+
 def _node_geometry(params: TyreParams, grid: PatchGrid, pg: float, h: float, uniform: bool = False):
     """The circle family of ϕγ = ``pg`` and its interpolation to the grid nodes, with the
     travelled distance and domain of every node; cached per (patch, grid, ϕγ, step). With
@@ -678,8 +713,7 @@ def _node_geometry(params: TyreParams, grid: PatchGrid, pg: float, h: float, uni
     if hit is not None:
         return hit
     pge = 0.0 if abs(pg) < PHI_GAMMA_ZERO else float(pg)
-    fam = exact_march.circle_family(params.shape, float(params.a), float(params.b), pge, h,
-                                    march_spacing(grid, h), uniform)  # fmt: skip
+    fam = _family(params, grid, pge, h, uniform)
     px, py = grid.x.reshape(-1), grid.y.reshape(-1)
     if params.shape == "rectangular" or ellipse_condition(params, pge):
         # exact Σ and domains (5.30)-(5.33), (5.43); the distance to the exit is the Σ of the
@@ -733,9 +767,14 @@ def solve_exact_numerical(
 
     Scalars or broadcastable arrays of σx, σy (-), ϕγ, ϕψ (1/m). Fields live on the nodes of the
     (ξ, η) grid of :mod:`patchviz.core.grid`; ``step`` (m, default the mean cell length) is the
-    step along the circles. Forces by the trapezoid rule in ξ and the midpoint rule in η
-    ((2.24a), (2.24b)); limited friction by the return mapping (Sect. 5.2), of the BDF2 trial
-    where the sliding direction rotates (second order, :func:`~patchviz.core.exact_march.bdf2_step`).
+    step along the circles. Forces (2.24a), (2.24b) on the march's own samples, with the area
+    weights of the polar coordinates about Cγ (:func:`~patchviz.core.exact_march.sample_weights`:
+    the trapezoid rule along the arcs and the end-corrected midpoint rule across the circles of
+    each band), not on the nodes: the rows of the (ξ, η) grid would have to resolve the jump on
+    C3 (5.31c) and the tangencies of the circles to the sides y = ±b, where the row integral has
+    a square root and their midpoint rule is of order 1.5 (``docs/NUMERICS.md``). Limited
+    friction by the return mapping (Sect. 5.2), of the BDF2 trial where the sliding direction
+    rotates (second order, :func:`~patchviz.core.exact_march.bdf2_step`).
     """
     grid, shape, fields, h, (sx, sy, pg, pp), (px, py, qlim, w) = _steady_inputs(
         params, sigma_x, sigma_y, phi_gamma, phi_psi, grid, n_xi, n_eta, fields, step
@@ -747,8 +786,7 @@ def solve_exact_numerical(
         ux, uy, vs, ex, sig = (np.empty((nb, nn)) for _ in range(5))
         dom = np.empty((nb, nn), dtype=np.int8)
     else:
-        ux = uy = vs = ex = np.empty((1, nn))
-        sig = np.empty((1, 1))
+        ux = uy = vs = ex = sig = np.empty((1, 1))
         dom = np.empty((1, 1), dtype=np.int8)
     fk, fw = friction_face(params, Vr)
     tol = adhesion_tolerance(params)
@@ -757,15 +795,22 @@ def solve_exact_numerical(
     pk, pw = pressure_face(params)
     rect = params.shape == "rectangular"
     a, b = float(params.a), float(params.b)
+    area = float(w.sum())
+    no_map = (np.empty((1, 1), dtype=np.int64), np.empty((1, 1)), np.empty(1))
     for g in np.unique(pg):
         sel = np.ascontiguousarray(np.nonzero(pg == g)[0])
-        fam, nm, dcode = _node_geometry(params, grid, float(g), h)
+        if fields:  # the nodes' map too
+            fam, nm, dcode = _node_geometry(params, grid, float(g), h)
+            nmap = (nm.idx, nm.wt, nm.curv)
+        else:  # the forces need the samples only
+            fam, nmap = _family(params, grid, float(g), h), no_map
         q = exact_march.sample_pressure(fam, pk, pw, a, b, rect)
         exact_march.steady_batch(
             sel, sx, sy, pg, pp, fam.smp_first, fam.s_in, fam.s_out, fam.arc_h, fam.px, fam.py, q,
-            float(params.kx), float(params.ky), fk, fw, tol, mu_inf, mu_s, nm.idx, nm.wt, nm.curv, qlim, w,
-            px, py, bool(fields), ux, uy, vs, ex, out,
+            fam.weights, float(params.kx), float(params.ky), fk, fw, tol, mu_inf, mu_s, *nmap, qlim, w, px,
+            py, bool(fields), ux, uy, vs, ex, out,
         )  # fmt: skip
+        out[sel, 3] *= area / float(fam.weights.sum())  # the adhering share of the samples' area
         if fields:
             sig[sel] = nm.travel
             dom[sel] = dcode
@@ -825,7 +870,8 @@ def solve_exact_closed_form(
     fields: bool | None = None,
 ) -> SteadyResult:
     """Vanishing-sliding steady state from the closed forms (5.16)-(5.17), (5.29)-(5.43) on the
-    grid nodes, forces by the same quadrature as the numerical route. Needs μ = ∞ (the book gives
+    grid nodes, forces by the same quadrature as the numerical route (on the samples of its
+    circles about Cγ, :func:`~patchviz.core.exact_march.sample_weights`). Needs μ = ∞ (the book gives
     no closed form with limited friction) and, on the ellipse, a² <= b(b + 1/|ϕγ|)."""
     if params.friction_law is not None:
         raise ValueError(
@@ -852,17 +898,22 @@ def solve_exact_closed_form(
     uy = np.empty((nb, px.size))
     sig = np.empty((nb, px.size))
     dom = np.empty((nb, px.size), dtype=np.int8)
-    cache: dict[float, EntryPoints] = {}
+    cache: dict[float, tuple] = {}
+    h = grid_step(grid)
     for i in range(nb):
-        e = cache.get(float(pg[i]))
-        if e is None:
-            e = cache[float(pg[i])] = entry_points(params, float(pg[i]), px, py)
+        c = cache.get(float(pg[i]))
+        if c is None:  # the nodes (fields) and the samples of the circle family (forces)
+            fam = _family(params, grid, float(pg[i]), h)
+            c = cache[float(pg[i])] = (entry_points(params, float(pg[i]), px, py), fam,
+                                       entry_points(params, float(pg[i]), fam.px, fam.py))  # fmt: skip
+        e, fam, es = c
         ux[i], uy[i] = steady_deflection(sx[i], sy[i], pp[i], pg[i] + pp[i], px, py, e.x0, e.y0, e.Sigma)
         sig[i], dom[i] = e.Sigma, e.domain
-    qx, qy = params.kx * ux, params.ky * uy
-    out[:, 0] = qx @ w
-    out[:, 1] = qy @ w
-    out[:, 2] = (px * qy - py * qx) @ w
+        # forces on the samples with their area weights (sample_weights), as the numerical route
+        vx, vy = steady_deflection(sx[i], sy[i], pp[i], pg[i] + pp[i], fam.px, fam.py, es.x0, es.y0, es.Sigma)
+        qx, qy = params.kx * vx, params.ky * vy
+        sw = fam.weights
+        out[i, :3] = qx @ sw, qy @ sw, (fam.px * qy - fam.py * qx) @ sw
     out[:, 3] = w.sum()
     vs = np.zeros_like(ux)
     ex = np.full_like(ux, -1.0)
@@ -1045,8 +1096,8 @@ def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg,
 @njit(cache=True, nogil=True)
 def _transient_march(
     s_out, H, sxk, syk, ppk, pg, smp_first, s_in, s_out_arc, spx, spy, q, kx, ky, fk, fw, tol, mu_inf, mu_s,
-    first, nstep, arc_len, wc, travel, length, qlim, w, px, py, S_init, vs_init, store, ux_o, uy_o, vs_o,
-    ex_o, out, pgk, init_mode, i_sx, i_sy, i_pg, i_pp, a, b, rect, pk, pw, traced,
+    first, nstep, arc_len, wc, travel, length, qlim, sw, area_s, px, py, S_init, vs_init, store, ux_o, uy_o,
+    vs_o, ex_o, out, pgk, init_mode, i_sx, i_sy, i_pg, i_pp, a, b, rect, pk, pw, traced,
 ):  # fmt: skip  # pragma: no cover
     """The transient (5.22)-(5.26) with constant ϕγ on the arcs of a uniform family: the state
     of every sample marched once per step H (:func:`~patchviz.core.exact_march.arc_step`, O(1)
@@ -1059,8 +1110,10 @@ def _transient_march(
     :func:`~patchviz.core.exact_march.to_nodes`, a sliding node is put on its own friction
     limit; the few nodes whose stencil would reach beyond an exit (where the travelling edge
     (5.19) meets the trailing edge) are traced on their own (:func:`_traced_node`);
-    ``traced[m]`` counts them. ``out[m]`` = (Fx, Fy, Mz, adhesion area) by (2.24a), (2.24b);
-    node fields with ``store``. At s = 0 the excess is reported as −1, as by the traced route."""
+    ``traced[m]`` counts them. ``out[m]`` = (Fx, Fy, Mz, adhesion area) by (2.24a), (2.24b) on
+    the samples with their area weights ``sw`` (:func:`~patchviz.core.exact_march.sample_forces`;
+    ``area_s`` their sum); node fields with ``store``. At s = 0 the excess is reported as −1,
+    as by the traced route."""
     ns = spx.shape[0]
     K = sxk.shape[0] - 1
     A = S_init.copy()
@@ -1109,70 +1162,55 @@ def _transient_march(
         else:
             St = A
             vt = vA
-        exact_march.transient_weights(
-            S, H, first, nstep, arc_len, wc, travel, length, spx, spy, px, py, idx, wt, offx, offy, ext
-        )
-        fx = 0.0
-        fy = 0.0
-        mz = 0.0
-        ad = 0.0
-        thn = thp + (0.5 * (ppk[k] + ppk[k + 1]) - pg) * dh if init_mode == 0 and k < K else thp
-        cn = math.cos(thn)
-        sn = math.sin(thn)
+        # forces on the samples with their area weights (exact_march.sample_forces)
+        fx, fy, mz, ad = exact_march.sample_forces(St, q, sw, spx, spy, kx, ky, tol, mu_inf, mu_s)
+        if S <= 1e-15:  # as the nodes: reported in adhesion at s = 0
+            ad = area_s
         nt = 0
-        for i in range(nn):
-            if ext[i]:
-                zx, zy, v, e, _ = _traced_node(
-                    S, px[i], py[i], qlim[i], H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp, kx,
-                    ky, fk, fw, tol, a, b, rect, pk, pw,
-                )  # fmt: skip
-                nt += 1
-                qx = kx * zx
-                qy = ky * zy
-                fx += w[i] * qx
-                fy += w[i] * qy
-                mz += w[i] * (px[i] * qy - py[i] * qx)
-                if e <= tol:
-                    ad += w[i]
-                if store:
+        if store:  # the node fields
+            exact_march.transient_weights(
+                S, H, first, nstep, arc_len, wc, travel, length, spx, spy, px, py, idx, wt, offx, offy, ext
+            )
+            thn = thp + (0.5 * (ppk[k] + ppk[k + 1]) - pg) * dh if init_mode == 0 and k < K else thp
+            cn = math.cos(thn)
+            sn = math.sin(thn)
+            for i in range(nn):
+                if ext[i]:
+                    zx, zy, v, e, _ = _traced_node(
+                        S, px[i], py[i], qlim[i], H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp,
+                        kx, ky, fk, fw, tol, a, b, rect, pk, pw,
+                    )  # fmt: skip
+                    nt += 1
                     ux_o[mo, i] = zx
                     uy_o[mo, i] = zy
                     ex_o[mo, i] = e
                     vs_o[mo, i] = v
-                continue
-            zx = offx[i]
-            zy = offy[i]
-            if travel[i] >= S and init_mode == 0:  # inside since s = 0: ζ + x holds Rϕψ(s) x(0) (5.24)
-                zx -= cn * offx[i] - sn * offy[i]
-                zy -= sn * offx[i] + cn * offy[i]
-            e = 0.0
-            rs = 0.0
-            rw = 0.0
-            v = 0.0
-            for c in range(idx.shape[1]):
-                j = idx[i, c]
-                cw = wt[i, c]
-                zx += cw * St[j, 0]
-                zy += cw * St[j, 1]
-                e += cw * St[j, 2]
-                rs += abs(cw) * St[j, 3]
-                rw += abs(cw) * St[j, 4]
-                v += cw * vt[j]
-            if mu_inf:
-                e = -1.0
-            else:
-                zx, zy = exact_march.on_own_limit(zx, zy, e, rs, rw, qlim[i], kx, ky, tol, mu_s)
-            if S <= 1e-15:
-                e = -1.0
+                    continue
+                zx = offx[i]
+                zy = offy[i]
+                if travel[i] >= S and init_mode == 0:  # inside since s = 0: ζ + x holds Rϕψ(s) x(0) (5.24)
+                    zx -= cn * offx[i] - sn * offy[i]
+                    zy -= sn * offx[i] + cn * offy[i]
+                e = 0.0
+                rs = 0.0
+                rw = 0.0
                 v = 0.0
-            qx = kx * zx
-            qy = ky * zy
-            fx += w[i] * qx
-            fy += w[i] * qy
-            mz += w[i] * (px[i] * qy - py[i] * qx)
-            if e <= tol:
-                ad += w[i]
-            if store:
+                for c in range(idx.shape[1]):
+                    j = idx[i, c]
+                    cw = wt[i, c]
+                    zx += cw * St[j, 0]
+                    zy += cw * St[j, 1]
+                    e += cw * St[j, 2]
+                    rs += abs(cw) * St[j, 3]
+                    rw += abs(cw) * St[j, 4]
+                    v += cw * vt[j]
+                if mu_inf:
+                    e = -1.0
+                else:
+                    zx, zy = exact_march.on_own_limit(zx, zy, e, rs, rw, qlim[i], kx, ky, tol, mu_s)
+                if S <= 1e-15:
+                    e = -1.0
+                    v = 0.0
                 ux_o[mo, i] = zx
                 uy_o[mo, i] = zy
                 ex_o[mo, i] = e
@@ -1214,6 +1252,7 @@ class ExactTransientResult:
     age: np.ndarray
     equations: tuple[str, ...] = EQUATIONS + TRANSIENT_EQUATIONS
     theory: str = "exact"
+    step: float = math.nan  # the step H of the march (m): its samples carry the forces (force_points)
 
     @property
     def sigma_prime(self) -> np.ndarray:
@@ -1385,12 +1424,20 @@ def solve_exact_transient(
     rect = params.shape == "rectangular"
     a, b = float(params.a), float(params.b)
     pk, pw = pressure_face(params)
+    area = float(w.sum())
     if route == "traced" or not constant_pg:
-        _transient_kernel(
-            s_out, H, prog[0], prog[1], prog[2], prog[3], init_mode, *init, float(params.kx),
-            float(params.ky), *face, tol, a, b, rect, pk, pw, px, py, qlim, w, bool(fields), ux, uy, vs, ex,
-            sig, out,
-        )  # fmt: skip
+        law = (init_mode, *init, float(params.kx), float(params.ky), *face, tol, a, b, rect, pk, pw)
+        if constant_pg:  # forces on the points of the steady march's circles, each traced as by
+            # the steady reference route (solve_exact_traced); the fields on the nodes
+            fam = _family(params, grid, float(prog[2][0]), H)
+            e1 = np.empty((1, 1))
+            qs = exact_march.sample_pressure(fam, pk, pw, a, b, rect)
+            _transient_kernel(s_out, H, *prog, *law, fam.px, fam.py, qs, fam.weights, False, e1, e1, e1, e1,
+                              e1, out)  # fmt: skip
+            out[:, 3] *= area / float(fam.weights.sum())
+        if fields or not constant_pg:
+            o = np.zeros_like(out) if constant_pg else out
+            _transient_kernel(s_out, H, *prog, *law, px, py, qlim, w, bool(fields), ux, uy, vs, ex, sig, o)
     else:
         pg = float(prog[2][0])
         if int(n_out) - 1 <= K:  # steps that land on every output: the travelling edge Σ = s
@@ -1420,13 +1467,14 @@ def solve_exact_transient(
         _transient_march(
             s_out, H, prog[0], prog[1], prog[3], pge, fam.smp_first, fam.s_in, fam.s_out, fam.px, fam.py, q,
             kx, ky, fk, fw, tol, mu_inf, float(params.friction.mu_static), nm.first, nm.nstep, nm.arc_len,
-            nm.wc, np.ascontiguousarray(nm.travel, dtype=float), nm.length, qlim, w, px, py, S0, v0,
+            nm.wc, np.ascontiguousarray(nm.travel, dtype=float), nm.length, qlim, fam.weights,
+            float(fam.weights.sum()), px, py, S0, v0,
             bool(fields), ux, uy, vs, ex, out, prog[2], init_mode, *init, a, b, rect, pk, pw, traced,
         )  # fmt: skip
+        out[:, 3] *= area / float(fam.weights.sum())  # the adhering share of the samples' area
         if fields:
             trav = np.asarray(nm.travel, dtype=float)[None, :]
             sig[:] = np.where(trav < s_out[:, None], trav, -1.0)
-    area = float(w.sum())
     gs = (n,) + grid.shape
     sx_o, sy_o, pg_o, pp_o = (np.interp(s_out, knots, v) for v in vals)
     res = ExactTransientResult(
@@ -1438,7 +1486,7 @@ def solve_exact_transient(
         uy=uy.reshape(gs) if fields else np.empty((0,) + grid.shape),
         vs=vs.reshape(gs) if fields else np.empty((0,) + grid.shape),
         excess=ex.reshape(gs) if fields else np.empty((0,) + grid.shape),
-        age=sig.reshape(gs) if fields else np.empty((0,) + grid.shape),
+        age=sig.reshape(gs) if fields else np.empty((0,) + grid.shape), step=float(H),
     )  # fmt: skip
     for k in ("Fx", "Fy", "Mz"):
         if not np.all(np.isfinite(getattr(res, k))):

@@ -27,11 +27,16 @@ only. So instead of retracing each node's circle (O(n) work per node), the route
    the node's band (never across a band edge, so the jump on C3 stays sharp) and linear along
    each arc at the node's fraction Σ/L of its arc length, corrected for the curvature ζ'' that
    (5.4c) gives at the node (:func:`node_map`); a sliding node is put back on its own friction
-   limit (the limit ratio |K u|/qz interpolated from the sliding samples).
+   limit (the limit ratio |K u|/qz interpolated from the sliding samples);
+5. integrates the forces (2.24a), (2.24b) on the samples themselves, with the area element
+   |1 − ϕγ y*| dΣ dy* of the polar coordinates about Cγ (:func:`sample_weights`,
+   :func:`sample_forces`): the jump on C3 and the tangencies to the sides lie on band edges,
+   where the rows of the (ξ, η) grid would cut through them.
 
-The cost is one march step per sample (about as many samples as nodes) and eight samples per
-node (two on each of four circles), and the geometry (circles, arcs, interpolation weights)
-depends on ϕγ and the grid only, so a Gough curve builds it once. For a transient with a
+The cost is one march step per sample (about as many samples as nodes), and for the node fields
+eight samples per node (two on each of four circles); the geometry (circles, arcs, weights,
+interpolation weights) depends on ϕγ and the grid only, so a Gough curve builds it once and,
+without fields, needs no nodes at all. For a transient with a
 constant ϕγ the same circles are the characteristics (5.22), (5.23): sampled at steps of exactly
 H from the entry, the bristles on an arc shift by one sample per step H, so the state is carried
 from sample to sample (O(1) per sample and step, :func:`arc_step`); at the outputs
@@ -189,6 +194,7 @@ class CircleFamily:
     arc_h: np.ndarray
     px: np.ndarray
     py: np.ndarray
+    weights: np.ndarray
 
     @property
     def n_samples(self) -> int:
@@ -320,16 +326,73 @@ def circle_family(
     xe, ye = _advance(np.zeros(L.size), lab_a, pg, s_in_a)
     pxs, pys = _advance(xe[arc_of], ye[arc_of], pg, sig)
     arr = [np.asarray(v, dtype=float) for v in (edges,)]
+    band_n_a = np.array(band_n, dtype=np.int64)
+    wts = sample_weights(pg, edges, band_n_a, np.array(ystar_all), np.array(arc_first, dtype=np.int64), nstep,
+                         arc_h, L)  # fmt: skip
     fam = CircleFamily(
         pg=pg, H=H, edges=arr[0], band_first=np.array(band_first, dtype=np.int64),
         band_n=np.array(band_n, dtype=np.int64), band_arcs=np.array(band_arcs, dtype=np.int64),
         ystar=np.array(ystar_all), arc_first=np.array(arc_first, dtype=np.int64), s_in=s_in_a,
-        s_out=s_out_a, smp_first=smp_first.astype(np.int64), arc_h=arc_h, px=pxs, py=pys,
+        s_out=s_out_a, smp_first=smp_first.astype(np.int64), arc_h=arc_h, px=pxs, py=pys, weights=wts,
     )  # fmt: skip
     for v in fam.__dict__.values():
         if isinstance(v, np.ndarray):
             v.setflags(write=False)
     return fam
+
+
+def sample_weights(
+    pg: float,
+    edges: np.ndarray,
+    band_n: np.ndarray,
+    ystar: np.ndarray,
+    arc_first: np.ndarray,
+    nstep: np.ndarray,
+    arc_h: np.ndarray,
+    L: np.ndarray,
+) -> np.ndarray:
+    """Area weights (m²) of the samples of a family for the force integrals (2.24a), (2.24b).
+
+    In polar coordinates about Cγ the area element is R dθ dR, and a root travelling Σ turns by
+    θ = ϕγ Σ ((5.8b), (5.9a)), so dA = |ϕγ| R dΣ dR = |1 − ϕγ y*| dΣ dy* with the circle's label
+    y* (R = |1/ϕγ − y*|; dA = dΣ dy for ϕγ = 0, the rows). Along each arc: the trapezoid rule
+    in Σ (its shorter last step included), exact at the entry and the exit. Across the circles
+    of a band, y* = e0 + w g(τ) with the ramp g (:func:`ramp`) and the circles at the cell
+    centres τ_c = (c + 1/2)/n: the integrand J(τ) = I(y*(τ)) w g′(τ) (I the arc integral times
+    |1 − ϕγ y*|) is smooth in τ, also where an arc's length has a square root at a tangency,
+    and its jumps (the edge C3, (5.31c)) lie on the band edges. The midpoint rule in τ errs by
+    −(1/24n²)(J′(1) − J′(0)) + O(n⁻⁴) (Euler–Maclaurin), and g′(0) = g′(1) = 0 leaves
+    J′(0) = 6w I(e0), J′(1) = −6w I(e1): the rule adds −(w/4n²)(I(e0) + I(e1)) with I at the
+    band edges extrapolated linearly from the two nearest circles (O(n⁻⁴) overall). So no row
+    of the (ξ, η) grid has to resolve the jump on C3 or the tangencies to the sides
+    (``docs/NUMERICS.md``)."""
+    W = np.empty(ystar.size)
+    first = 0
+    for k in range(band_n.size):
+        n = int(band_n[k])
+        w = float(edges[k + 1] - edges[k])
+        t = (np.arange(n) + 0.5) / n
+        wk = 6.0 * w * t * (1.0 - t) / n  # midpoint rule in τ, dy*/dτ = w g′(τ)
+        c = w / (4.0 * n * n)  # the end correction, I(e) ≈ 1.5 I_0 − 0.5 I_1
+        wk[0] -= 1.5 * c
+        wk[1] += 0.5 * c
+        wk[-1] -= 1.5 * c
+        wk[-2] += 0.5 * c
+        W[first : first + n] = wk
+        first += n
+    W *= np.abs(1.0 - pg * ystar)
+    circle = np.repeat(np.arange(ystar.size), np.diff(np.append(arc_first, L.size)))
+    last = L - (nstep - 1) * arc_h  # the last step of each arc
+    smp_first = np.concatenate([[0], np.cumsum(nstep + 1)])
+    arc_of = np.repeat(np.arange(L.size), nstep + 1)
+    j = np.arange(smp_first[-1]) - smp_first[arc_of]
+    n_a = nstep[arc_of]
+    h_a = arc_h[arc_of]
+    l_a = last[arc_of]
+    tw = np.where(j == 0, 0.5 * h_a, h_a)
+    tw = np.where(j == n_a - 1, np.where(n_a == 1, 0.5 * l_a, 0.5 * (h_a + l_a)), tw)
+    tw = np.where(j == n_a, 0.5 * l_a, tw)
+    return tw * W[circle[arc_of]]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -792,11 +855,43 @@ def to_nodes(
 
 
 @njit(cache=True, nogil=True)
-def steady_batch(sel, sx, sy, pg, pp, smp_first, s_in, s_out, arc_h, spx, spy, q, kx, ky, fk, fw, tol,
+def sample_forces(S, q, sw, spx, spy, kx, ky, tol, mu_inf, mu_s):  # pragma: no cover
+    """(Fx, Fy, Mz, adhesion area) by (2.24a), (2.24b) on the samples of a family with their
+    area weights ``sw`` (m², :func:`sample_weights`): the quadrature in the polar coordinates
+    about Cγ, whose bands keep the jump on C3 and the tangencies to the sides on their edges.
+    A sample is taken on its own friction limit as a node is (:func:`on_own_limit`): the
+    identity inside the patch, where the march left it there, and at an exit whose pressure
+    vanishes (3.9) the limit 0 of the stress, where the stored state is the continuation of
+    the inner solution (:func:`march_arcs`)."""
+    fx = 0.0
+    fy = 0.0
+    mz = 0.0
+    ad = 0.0
+    for i in range(sw.shape[0]):
+        zx = S[i, 0]
+        zy = S[i, 1]
+        e = S[i, 2]
+        if mu_inf:
+            e = -1.0
+        else:
+            zx, zy = on_own_limit(zx, zy, e, S[i, 3], S[i, 4], q[i], kx, ky, tol, mu_s)
+        qx = kx * zx
+        qy = ky * zy
+        fx += sw[i] * qx
+        fy += sw[i] * qy
+        mz += sw[i] * (spx[i] * qy - spy[i] * qx)
+        if e <= tol:
+            ad += sw[i]
+    return fx, fy, mz, ad
+
+
+@njit(cache=True, nogil=True)
+def steady_batch(sel, sx, sy, pg, pp, smp_first, s_in, s_out, arc_h, spx, spy, q, sw, kx, ky, fk, fw, tol,
                  mu_inf, mu_s, idx, wt, curv, qlim, w, px, py, store, ux_o, uy_o, vs_o, ex_o,
                  out):  # fmt: skip  # pragma: no cover
     """The steady state of the batch points ``sel`` (all of one ϕγ): the march along the arcs,
-    then the nodes. ``out[ib]`` = (Fx, Fy, Mz, adhesion area); node fields with ``store``."""
+    the forces on its samples (:func:`sample_forces`, weights ``sw``) and, with ``store``, the
+    node fields (:func:`to_nodes`). ``out[ib]`` = (Fx, Fy, Mz, adhesion area)."""
     ns = spx.shape[0]
     S = np.empty((ns, NS))
     vs_s = np.empty(ns if store else 1)
@@ -804,10 +899,10 @@ def steady_batch(sel, sx, sy, pg, pp, smp_first, s_in, s_out, arc_h, spx, spy, q
         ib = sel[t]
         march_arcs(smp_first, s_in, s_out, arc_h, spx, spy, q, sx[ib], sy[ib], pg[ib], pp[ib], kx, ky, fk, fw,
                    tol, S, vs_s, store)  # fmt: skip
-        r = ib if store else 0
-        fx, fy, mz, ad = to_nodes(idx, wt, curv, S, vs_s, sx[ib], sy[ib], pg[ib], pp[ib], qlim, w, px, py,
-                                  kx, ky, tol, mu_inf, mu_s, store, ux_o[r], uy_o[r], ex_o[r],
-                                  vs_o[r])  # fmt: skip
+        fx, fy, mz, ad = sample_forces(S, q, sw, spx, spy, kx, ky, tol, mu_inf, mu_s)
+        if store:
+            to_nodes(idx, wt, curv, S, vs_s, sx[ib], sy[ib], pg[ib], pp[ib], qlim, w, px, py, kx, ky, tol,
+                     mu_inf, mu_s, store, ux_o[ib], uy_o[ib], ex_o[ib], vs_o[ib])  # fmt: skip
         out[ib, 0] = fx
         out[ib, 1] = fy
         out[ib, 2] = mz
