@@ -209,6 +209,7 @@ class ClientSession:
         self._last_plot_time = 0.0
         self._last_static_key: Any = None
         self._last_colorbar: Any = None
+        self._last_colorbar_obj: Any = None  # the ColorBar object last written (a cheap first test)
         self._last_legend: Any = None
         self._last_factors: Any = None
         self._last_readout: Any = None
@@ -549,7 +550,7 @@ class ClientSession:
             self.writer.write(scene, prefix="/patch")
             readout = self._readout_html(result, scn)
             if readout != self._last_readout:
-                self._readout.content = readout
+                set_prop_fast(self._readout, "content", readout)
                 self._last_readout = readout
             self._write_legend(scene)
             if plots is not None:
@@ -611,24 +612,19 @@ class ClientSession:
         self.renders += 1
 
     def _write_legend(self, scene: SceneData) -> None:
-        items = "".join(
-            f'<span style="white-space:nowrap;margin-right:0.8em"><span style="display:inline-block;'
-            f"width:0.9em;height:0.9em;background:{html.escape(c)};margin-right:0.3em;"
-            f'vertical-align:middle;border-radius:2px"></span>{html.escape(t)}</span> '
-            for t, c in scene.legend
-        )
-        legend = f'<div style="font-size:0.85em;line-height:1.8">{items}</div>'
-        if legend != self._last_legend:
-            self._legend.content = legend
-            self._last_legend = legend
+        entries = tuple(scene.legend)  # (text, colour) pairs: the HTML only when they change
+        if entries != self._last_legend:
+            set_prop_fast(self._legend, "content", _legend_html(entries))
+            self._last_legend = entries
         cb = scene.colorbar
-        if cb is not None:
+        if cb is not None and cb is not self._last_colorbar_obj:  # the builders share one per range
             ticks = " · ".join(lbl for _, lbl in cb.ticks)
             key = (cb.image.shape, hash(cb.image.tobytes()), cb.title, cb.unit, ticks)
             if key != self._last_colorbar:  # re-encode the PNG only when it changes
                 self._colorbar.image = cb.image
                 self._colorbar_ticks.content = f"**{cb.title}** ({cb.unit}): {ticks}"
                 self._last_colorbar = key
+            self._last_colorbar_obj = cb
         info = scene.info
         parts = []
         if "magnification" in info:
@@ -713,6 +709,17 @@ class ClientSession:
             + _pairs(more, "0.82em")
             + f'<div style="font-size:0.8em;color:#555">route <b>{route}</b></div>{notes}'
         )
+
+
+def _legend_html(entries: tuple[tuple[str, str], ...]) -> str:
+    """The legend: a colour swatch and its text per (text, "#rrggbb") entry."""
+    items = "".join(
+        f'<span style="white-space:nowrap;margin-right:0.8em"><span style="display:inline-block;'
+        f"width:0.9em;height:0.9em;background:{html.escape(c)};margin-right:0.3em;"
+        f'vertical-align:middle;border-radius:2px"></span>{html.escape(t)}</span> '
+        for t, c in entries
+    )
+    return f'<div style="font-size:0.85em;line-height:1.8">{items}</div>'
 
 
 def _pairs(rows: list[tuple[str, str]], size: str) -> str:

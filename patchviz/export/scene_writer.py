@@ -23,7 +23,6 @@ export), never shared; it holds no lock.
 
 from __future__ import annotations
 
-import json
 import struct
 from typing import Any
 
@@ -31,10 +30,11 @@ import numpy as np
 
 from ..viz.scene import MeshItem, SceneData
 
-try:  # the message that carries changed node properties (viser's own setters send it too)
+try:  # the messages that carry changed node properties (viser's own setters send them too)
     from viser._messages import SceneNodeUpdateMessage as _NodeUpdate
+    from viser._messages import SetPositionMessage as _SetPosition
 except ImportError:  # pragma: no cover - another viser layout: the plain setters are used
-    _NodeUpdate = None
+    _NodeUpdate = _SetPosition = None
 
 _GLB_MAGIC = 0x46546C67  # "glTF"
 _JSON_CHUNK = 0x4E4F534A
@@ -63,6 +63,38 @@ def set_props(handle: Any, **props: Any) -> None:
     api._queue_scene_message(_NodeUpdate(impl.name, dict(props)))
 
 
+def set_position(handle: Any, position: tuple[float, float, float]) -> None:
+    """``handle.position = position`` for a tuple of three finite floats that differs from the
+    node's position (the writer compares with what it last sent): stored and queued as viser's
+    setter does, without its casting and comparison. Falls back to the plain setter when the
+    handle does not look as expected."""
+    impl = getattr(handle, "_impl", None)
+    current = getattr(impl, "position", None)
+    api = getattr(impl, "api", None)
+    if (
+        _SetPosition is None
+        or not isinstance(current, np.ndarray)
+        or current.shape != (3,)
+        or api is None
+        or getattr(impl, "removed", False)
+    ):
+        handle.position = position
+        return
+    current[:] = position
+    api._queue_scene_message(_SetPosition(impl.name, position))
+
+
+def _same(a: np.ndarray | None, b: np.ndarray) -> bool:
+    """Whether array ``a`` (what was last sent; None: nothing) holds the same values as ``b``
+    of the same dtype and shape: the same object, or the same bytes (scene arrays are finite,
+    so that is equality, up to the sign of zero, which at most sends an array again)."""
+    if a is b:
+        return True
+    if a is None or a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    return a.tobytes() == b.tobytes()
+
+
 _SHORT_MAX = 65535  # vertices a 16-bit index can name
 
 
@@ -76,6 +108,22 @@ def _pad4(b: bytes, fill: bytes = b"\x00") -> bytes:
     return b + fill * (-len(b) % 4)
 
 
+# the glTF JSON of :func:`mesh_glb` (what ``json.dumps(..., separators=(",", ":"))`` of its
+# document gives), with the numbers that change from mesh to mesh left as fields
+_GLB_JSON = (
+    '{"asset":{"version":"2.0","generator":"patchviz"},"scene":0,"scenes":[{"nodes":[0]}],'
+    '"nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0,"COLOR_0":1},'
+    '"indices":2,"mode":4}]}],"buffers":[{"byteLength":%d}],"bufferViews":['
+    '{"buffer":0,"byteOffset":0,"byteLength":%d,"target":' + str(_ARRAY_BUFFER) + "},"
+    '{"buffer":0,"byteOffset":%d,"byteLength":%d,"target":' + str(_ARRAY_BUFFER) + "},"
+    '{"buffer":0,"byteOffset":%d,"byteLength":%d,"target":' + str(_ELEMENT_ARRAY_BUFFER) + "}],"
+    '"accessors":[{"bufferView":0,"componentType":' + str(_FLOAT) + ',"count":%d,"type":"VEC3",'
+    '"min":[%s,%s,%s],"max":[%s,%s,%s]},{"bufferView":1,"componentType":' + str(_UBYTE) + ","
+    '"normalized":true,"count":%d,"type":"VEC4"},{"bufferView":2,"componentType":%d,"count":%d,'
+    '"type":"SCALAR"}]}'
+)
+
+
 def mesh_glb(
     vertices: np.ndarray, faces: np.ndarray, vertex_colors: np.ndarray, index_bytes: bytes | None = None
 ) -> bytes:
@@ -85,51 +133,56 @@ def mesh_glb(
     ``vertices`` (n, 3) float, ``faces`` (m, 3) int, ``vertex_colors`` (n, 3|4) uint8;
     ``index_bytes`` is :func:`index_buffer` of ``faces`` (pass it to reuse a cached buffer).
     The indices are 16-bit when every vertex can be named so (fewer than 65536 vertices, which
-    halves the largest part of a surface's GLB), 32-bit otherwise."""
+    halves the largest part of a surface's GLB), 32-bit otherwise. The arrays are copied once,
+    into the GLB."""
     v = np.ascontiguousarray(vertices, dtype="<f4")
     c = np.asarray(vertex_colors)
     if c.shape[1] == 3:
         c = np.concatenate([c, np.full((c.shape[0], 1), 255, dtype=np.uint8)], axis=1)
     c = np.ascontiguousarray(c, dtype=np.uint8)
     idx = index_bytes if index_bytes is not None else index_buffer(faces, v.shape[0])
-    vb, cb = v.tobytes(), c.tobytes()
     n = v.shape[0]
     wide = n > _SHORT_MAX
     n_idx = len(idx) // (4 if wide else 2)
-    lo, hi = v.min(axis=0), v.max(axis=0)
-    off_c = len(vb)
-    off_i = off_c + len(cb)
-    gltf = {
-        "asset": {"version": "2.0", "generator": "patchviz"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0}],
-        "meshes": [
-            {"primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 1}, "indices": 2, "mode": 4}]}
-        ],
-        "buffers": [{"byteLength": off_i + len(idx)}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": len(vb), "target": _ARRAY_BUFFER},
-            {"buffer": 0, "byteOffset": off_c, "byteLength": len(cb), "target": _ARRAY_BUFFER},
-            {"buffer": 0, "byteOffset": off_i, "byteLength": len(idx), "target": _ELEMENT_ARRAY_BUFFER},
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": _FLOAT, "count": n, "type": "VEC3",
-             "min": [float(x) for x in lo], "max": [float(x) for x in hi]},
-            {"bufferView": 1, "componentType": _UBYTE, "normalized": True, "count": n, "type": "VEC4"},
-            {"bufferView": 2, "componentType": _UINT if wide else _USHORT, "count": n_idx, "type": "SCALAR"},
-        ],
-    }  # fmt: skip
-    js = _pad4(json.dumps(gltf, separators=(",", ":")).encode("ascii"), b" ")
-    binary = _pad4(vb + cb + idx)
-    total = 12 + 8 + len(js) + 8 + len(binary)
+    n_vb, n_cb = v.nbytes, c.nbytes
+    # the bounds per coordinate (float32 values as Python floats); over the rows of a
+    # transposed copy, which is several times cheaper than numpy's reduction along axis 0
+    vt = v.T.copy()
+    lo, hi = vt.min(axis=1).tolist(), vt.max(axis=1).tolist()
+    off_c = n_vb
+    off_i = off_c + n_cb
+    js = (
+        _GLB_JSON
+        % (
+            off_i + len(idx),
+            n_vb,
+            off_c,
+            n_cb,
+            off_i,
+            len(idx),
+            n,
+            *map(repr, lo),
+            *map(repr, hi),
+            n,
+            _UINT if wide else _USHORT,
+            n_idx,
+        )
+    ).encode("ascii")
+    js += b" " * (-len(js) % 4)
+    n_bin = off_i + len(idx)
+    pad = -n_bin % 4
+    n_bin += pad
+    total = 12 + 8 + len(js) + 8 + n_bin
     return b"".join(
         (
             struct.pack("<III", _GLB_MAGIC, 2, total),
             struct.pack("<II", len(js), _JSON_CHUNK),
             js,
-            struct.pack("<II", len(binary), _BIN_CHUNK),
-            binary,
+            struct.pack("<II", n_bin, _BIN_CHUNK),
+            v.reshape(-1).view(np.uint8).data,
+            c.reshape(-1).data,
+            idx,
+            b"\x00" * pad,
         )
     )
 
@@ -221,11 +274,7 @@ class SceneWriter:
         """:func:`index_buffer` of ``faces``, from the cache while the node's faces and its
         number of vertices are unchanged."""
         hit = self._index.get(name)
-        if (
-            hit is not None
-            and hit[2] == n_vertices
-            and (hit[0] is faces or (hit[0].shape == faces.shape and np.array_equal(hit[0], faces)))
-        ):
+        if hit is not None and hit[2] == n_vertices and _same(hit[0], faces):
             return hit[1]
         b = index_buffer(faces, n_vertices)
         self._index[name] = (
@@ -259,15 +308,11 @@ class SceneWriter:
         sig = (m.color, round(m.opacity, 4), m.double_sided)
         if old is not None and old[1] == "simple" and old[2] == sig:
             # in place, also when the grid changes (the client re-sizes the node's buffers)
-            last = self._sent.get(name)
             changed: dict[str, Any] = {}
-            if last is None or not np.array_equal(last, m.vertices):
+            if not _same(self._sent.get(name), m.vertices):
                 changed["vertices"] = m.vertices
             faces0 = self._faces.get(name)
-            if faces0 is None or not (
-                faces0[0] is m.faces
-                or (faces0[0].shape == m.faces.shape and np.array_equal(faces0[0], m.faces))
-            ):
+            if faces0 is None or not _same(faces0[0], m.faces):
                 changed["faces"] = m.faces
                 self._faces[name] = (m.faces,)
             if changed:
@@ -304,11 +349,11 @@ class SceneWriter:
             old = self._nodes.get(name)
             if old is not None and old[1] == "lines":  # update in place: no new handle
                 handle = old[0]
-                last = self._sent.get(name)
+                last = self._sent.get(name, (None, None))
                 changed: dict[str, Any] = {}
-                if last is None or not np.array_equal(last[0], ln.points):
+                if not _same(last[0], ln.points):
                     changed["points"] = ln.points
-                if last is None or not np.array_equal(last[1], ln.colors):
+                if not _same(last[1], ln.colors):
                     changed["colors"] = ln.colors
                 if old[2] != ln.thickness:
                     changed["thickness"] = float(ln.thickness)
@@ -333,7 +378,7 @@ class SceneWriter:
                     set_props(old[0], text=lb.text)
                     self._nodes[name] = (old[0], "label", lb.text)
                 if self._sent.get(name) != pos:
-                    old[0].position = pos
+                    set_position(old[0], pos)
                     self._sent[name] = pos
                 continue
             if old is not None:

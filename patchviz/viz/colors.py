@@ -219,23 +219,46 @@ def region_colors(
     Returns uint8 RGBA (..., 4) with the given ``alpha``.
     """
     v = np.asarray(values, dtype=float)
-    adh = np.broadcast_to(np.asarray(adhesion_mask, dtype=bool), v.shape)
+    adh = np.asarray(adhesion_mask, dtype=bool)
+    scalar = v.ndim == 0
+    if scalar:
+        v, adh = v.reshape(1), adh.reshape(-1)
+    if adh.shape != v.shape:
+        adh = np.broadcast_to(adh, v.shape)
     lo, hi = float(vmin), float(vmax)
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise ValueError(f"vmin, vmax = {vmin!r}, {vmax!r} are not finite; valid range: finite reals")
+    # the steps in place on one array (a frame's surface: every call is per frame)
     if signed:
         m = max(abs(lo), abs(hi))
-        t = 0.5 + 0.5 * v / m if m > 0 else np.full(v.shape, 0.5)
-        t = np.nan_to_num(t, nan=0.5)
+        fill = 0.5
+        if m > 0:
+            t = 0.5 * v
+            t /= m
+            t += 0.5
+        else:
+            t = np.full(v.shape, 0.5)
         names = ("adhesion_signed", "sliding_signed")
     else:
-        t = (v - lo) / (hi - lo) if hi > lo else np.zeros(v.shape)
-        t = np.nan_to_num(t, nan=0.0)
+        fill = 0.0
+        if hi > lo:
+            t = v - lo
+            t /= hi - lo
+        else:
+            t = np.zeros(v.shape)
         names = ("adhesion", "sliding")
+    if t.size and not math.isfinite(np.add.reduce(t, axis=None)):  # NaN -> fill, ±inf -> the ends
+        t = np.nan_to_num(t, nan=fill)
     # one lookup in the two maps' tables stacked (sliding first, then adhesion), as cmap samples
-    idx = np.rint(np.clip(t, 0.0, 1.0) * (_LUT_SIZE - 1)).astype(np.intp)
-    idx += adh * _LUT_SIZE
-    return _region_lut(names[1], names[0], int(np.clip(alpha, 0, 255)))[idx]
+    np.maximum(t, 0.0, out=t)
+    np.minimum(t, 1.0, out=t)
+    t *= _LUT_SIZE - 1
+    np.rint(t, out=t)
+    idx = t.astype(np.intp)
+    np.add(idx, _LUT_SIZE, out=idx, where=adh)
+    lut = _region_lut(names[1], names[0], int(min(max(alpha, 0), 255)))
+    out = lut.take(idx, axis=0)
+    return out[0] if scalar else out
 
 
 def colorbar_image(map_names: Sequence[str], width: int = 256, height: int = 24) -> np.ndarray:

@@ -252,10 +252,23 @@ class LinesItem:
             raise ValueError(f"line points shape {p.shape}; valid: (N, 2, 3)")
         _finite("line points", p)
         c = np.asarray(self.colors)
-        c = np.ascontiguousarray(np.broadcast_to(c, p.shape), dtype=np.uint8)
+        if c.shape == (3,):  # one colour: a shared read-only array per (colour, segments)
+            c = _solid_colors(c.astype(np.uint8).tobytes(), p.shape[0])
+        elif c.shape != p.shape or c.dtype != np.uint8 or not c.flags.c_contiguous:
+            c = np.ascontiguousarray(np.broadcast_to(c, p.shape), dtype=np.uint8)
         object.__setattr__(self, "points", p)
         object.__setattr__(self, "colors", c)
         object.__setattr__(self, "thickness", float(self.thickness))
+
+
+@functools.lru_cache(maxsize=256)
+def _solid_colors(rgb: bytes, n: int) -> np.ndarray:
+    """uint8 (n, 2, 3) of the one colour ``rgb`` (3 bytes), read-only and shared (a line's
+    colours stay the same object from one frame to the next while its colour and length do)."""
+    c = np.empty((n, 2, 3), dtype=np.uint8)
+    c[...] = np.frombuffer(rgb, dtype=np.uint8)
+    c.flags.writeable = False
+    return c
 
 
 @dataclass(frozen=True)
@@ -345,10 +358,14 @@ def auto_height_scale(params: TyreParams, opts: DisplayOptions, q_max: float | N
 def auto_magnification(result: SteadyResult) -> float:
     """Bristle magnification m drawing the largest deflection |u| as 0.25 a (1 if all u = 0)."""
     f = _single_fields(result)
-    umax = float(np.max(np.hypot(f.ux, f.uy)))
+    return _magnification(result.params.a, float(np.max(np.hypot(f.ux, f.uy))))
+
+
+def _magnification(a: float, umax: float) -> float:
+    """:func:`auto_magnification` for the largest deflection ``umax`` (m)."""
     if not math.isfinite(umax):
         raise ValueError("bristle deflections are not finite")
-    m = BRISTLE_TARGET_FRAC * result.params.a / umax if umax > 0.0 else 1.0
+    m = BRISTLE_TARGET_FRAC * a / umax if umax > 0.0 else 1.0
     return m if math.isfinite(m) else 1.0  # a subnormal umax (e.g. ϕ = 1e-308) would overflow
 
 
@@ -390,6 +407,13 @@ class _Padded:
     def base_vertices(self) -> np.ndarray:
         """The padded nodes in scene coordinates at Z = 0, (V, 3), read-only."""
         v = book_to_scene(self.x, self.y, 0.0).reshape(-1, 3)
+        v.flags.writeable = False
+        return v
+
+    @functools.cached_property
+    def base_vertices32(self) -> np.ndarray:
+        """:attr:`base_vertices` as float32 (what a mesh stores), read-only."""
+        v = self.base_vertices.astype(np.float32)
         v.flags.writeable = False
         return v
 
@@ -464,7 +488,7 @@ def _grid_faces_uncached(n_rows: int, n: int) -> np.ndarray:
 
 
 def _surface_mesh(pad: _Padded, heights: np.ndarray, **kw: Any) -> MeshItem:
-    verts = np.array(pad.base_vertices, dtype=np.float32)
+    verts = pad.base_vertices32.copy()
     verts[:, 2] = heights.ravel()
     if kw.get("vertex_colors") is not None:
         kw["vertex_colors"] = np.asarray(kw["vertex_colors"]).reshape(-1, 4)
@@ -478,35 +502,69 @@ def _height_at(pad: _Padded, heights: np.ndarray, x: np.ndarray, y: np.ndarray) 
     # every row at once: row r's ascending x shifted by r·L (L > any row's span), so one
     # np.interp over the concatenated rows interpolates each point along its own row
     rows_y, xs, lo, hi, shift = pad.rows
-    j = np.searchsorted(rows_y, y).clip(1, len(rows_y) - 1)
-    rows = np.concatenate([j - 1, j])  # the rows below and above each point
-    xx = np.concatenate([x, x])
-    q = np.minimum(np.maximum(xx, lo[rows]), hi[rows]) - lo[rows] + shift[rows]
+    j = np.searchsorted(rows_y, y)
+    np.maximum(j, 1, out=j)
+    np.minimum(j, len(rows_y) - 1, out=j)
+    jm = j - 1
+    rows = np.concatenate([jm, j])  # the rows below and above each point
+    lo_r = lo[rows]
+    q = np.concatenate([x, x])
+    np.maximum(q, lo_r, out=q)
+    np.minimum(q, hi[rows], out=q)
+    q -= lo_r
+    q += shift[rows]
     h = np.interp(q, xs, heights[:, ::-1].ravel())
-    y0, y1 = rows_y[j - 1], rows_y[j]
-    dy = y1 - y0
-    w = ((y - y0) / np.where(dy == 0.0, 1.0, dy)).clip(0.0, 1.0)
-    w[dy == 0.0] = 0.0
+    y0 = rows_y[jm]
+    dy = rows_y[j] - y0
+    flat = dy == 0.0
+    w = y - y0
+    w /= np.where(flat, 1.0, dy)
+    np.maximum(w, 0.0, out=w)
+    np.minimum(w, 1.0, out=w)
+    w[flat] = 0.0
     n = x.size
     return (1.0 - w) * h[:n] + w * h[n:]
 
 
-def _polyline_segments(pts: np.ndarray) -> np.ndarray:
-    """(N, 3) polyline → (N − 1, 2, 3) segments."""
-    return np.stack([pts[:-1], pts[1:]], axis=1)
+def _linspace(start: float, stop: float, num: int) -> np.ndarray:
+    """``np.linspace(start, stop, num)`` for num >= 2 and a non-zero step, by the same steps,
+    without its general-purpose overhead."""
+    step = (stop - start) / (num - 1) if num >= 2 else 0.0
+    if step == 0.0:
+        return np.linspace(start, stop, num)
+    y = np.arange(num, dtype=float)
+    y *= step
+    y += start
+    y[-1] = stop
+    return y
 
 
-def _arrow(tail: np.ndarray, tip: np.ndarray, head: float, angle: float = math.radians(28)) -> np.ndarray:
+def _polyline_segments(pts: np.ndarray, dtype: Any = None) -> np.ndarray:
+    """(N, 3) polyline → (N − 1, 2, 3) segments (of ``dtype``, default that of ``pts``)."""
+    n = len(pts)
+    out = np.empty((max(n - 1, 0), 2, 3), dtype=pts.dtype if dtype is None else dtype)
+    out[:, 0] = pts[:-1]
+    out[:, 1] = pts[1:]
+    return out
+
+
+_ARROW_ANGLE = math.radians(28)
+
+
+def _arrow(tail: Any, tip: Any, head: float, angle: float = _ARROW_ANGLE) -> np.ndarray:
     """Shaft plus two barbs in the horizontal plane, (3, 2, 3)."""
-    d = tip - tail
-    L = float(np.hypot(d[0], d[1]))
-    u = d / L if L > 0 else np.array([1.0, 0.0, 0.0])
-    segs = [np.stack([tail, tip])]
+    t0, t1, t2 = float(tail[0]), float(tail[1]), float(tail[2])
+    p0, p1, p2 = float(tip[0]), float(tip[1]), float(tip[2])
+    d0, d1 = p0 - t0, p1 - t1
+    L = math.hypot(d0, d1)
+    u0, u1 = (d0 / L, d1 / L) if L > 0 else (1.0, 0.0)
+    ca, sn = math.cos(angle), math.sin(angle)
+    segs = [[(t0, t1, t2), (p0, p1, p2)]]
     for s in (1.0, -1.0):
-        ca, sa = math.cos(angle), s * math.sin(angle)
-        back = np.array([-(u[0] * ca - u[1] * sa), -(u[0] * sa + u[1] * ca), 0.0])
-        segs.append(np.stack([tip, tip + head * back]))
-    return np.stack(segs)
+        sa = s * sn
+        b0, b1 = -(u0 * ca - u1 * sa), -(u0 * sa + u1 * ca)
+        segs.append([(p0, p1, p2), (p0 + head * b0, p1 + head * b1, p2 + head * 0.0)])
+    return np.array(segs)
 
 
 def _fmt(v: float, unit: str, ref: float = 0.0) -> str:
@@ -520,7 +578,10 @@ def _fmt(v: float, unit: str, ref: float = 0.0) -> str:
     return f"{s} {unit}"
 
 
+@functools.lru_cache(maxsize=64)
 def _colorbar(quantity: str, signed: bool, vmin: float, vmax: float) -> ColorBar:
+    """The colour bar of the stress surface; one shared object per quantity and value range
+    (the range depends on the tyre only, for a finite μ: a drag meets the same bar each frame)."""
     maps = ("adhesion_signed", "sliding_signed") if signed else ("adhesion", "sliding")
     ticks = colors.nice_ticks(vmin, vmax, 7 if signed else 5)
     unit = colors.stress_unit(max(abs(t) for t in ticks)) if ticks else "Pa"
@@ -719,14 +780,20 @@ class WheelPose:
 def wheel_pose(params: TyreParams, sigma_x: float, sigma_y: float, phi_gamma: float) -> WheelPose:
     """γ = arcsin(ϕγ Rr/(1 − εγ)) (1.12b) and α = arctan κy with κy = σy/(1 − σx) (1.9), (1.12a)
     (α = atan2(σy, 1 − σx), finite for every σx)."""
+    alpha = math.atan2(float(sigma_y), 1.0 - float(sigma_x))
+    return WheelPose(_camber_angle(float(phi_gamma), float(params.Rr), float(params.eps_gamma)), alpha)
+
+
+@functools.lru_cache(maxsize=256)
+def _camber_angle(phi_gamma: float, Rr: float, eps_gamma: float) -> float | None:
+    """γ of (1.12b), None where no camber angle gives ϕγ (cached: the camber spin stays put
+    while most sliders move)."""
     from ..core import slips
 
-    alpha = math.atan2(float(sigma_y), 1.0 - float(sigma_x))
     try:
-        gamma: float | None = float(slips.camber_from_spin(float(phi_gamma), params.Rr, params.eps_gamma))
+        return float(slips.camber_from_spin(phi_gamma, Rr, eps_gamma))
     except ValueError:
-        gamma = None
-    return WheelPose(gamma, alpha)
+        return None
 
 
 def camber_given(scn: Scenario) -> bool:
@@ -830,38 +897,62 @@ def wheel_items(
     if pose.gamma is None or not math.isfinite(pose.gamma) or abs(pose.gamma) >= 0.5 * math.pi:
         info["wheel"] = "not drawn: |ϕγ Rr/(1 − εγ)| >= 1 (no camber angle gives this camber spin)"
         return {}, {}, info
-    R = min(p.Rr, WHEEL_RADIUS_FRAC * p.a)
-    h, u, n = wheel_frame(pose.gamma, pose.alpha)
+    key = (float(p.Rr), float(p.a), float(pose.gamma), float(pose.alpha), bool(gamma_shown), chi_gamma)
+    hit = _LAST_WHEEL.get("last")
+    if hit is None or hit[0] != key:
+        hit = (key, *_wheel_geometry(*key))
+        _LAST_WHEEL["last"] = hit
+    _, lines, labels, winfo = hit
+    info.update(winfo)
+    info["wheel_normal"] = list(winfo["wheel_normal"])
+    info["wheel_centre"] = list(winfo["wheel_centre"])
+    return dict(lines), dict(labels), info
+
+
+# the last wheel drawn (its items are shared: scene items are not modified once made), so that
+# a slider that leaves the wheel pose alone (μ, Fz, a stiffness) does not rebuild it every frame
+_LAST_WHEEL: dict[str, tuple[Any, ...]] = {}
+_TO_SCENE = np.array([1.0, -1.0, -1.0])  # book (x, y, z) -> scene (x, -y, -z)
+
+
+def _wheel_geometry(
+    Rr: float, a: float, gamma: float, alpha: float, gamma_shown: bool, chi_gamma: float | None
+) -> tuple[dict[str, LinesItem], dict[str, LabelItem], dict[str, Any]]:
+    """The wheel's lines, label and info of :func:`wheel_items` for a drawable pose."""
+    R = min(Rr, WHEEL_RADIUS_FRAC * a)
+    h, u, n = wheel_frame(gamma, alpha)
     centre = R * u  # the rim touches the road at O
-    to_scene = np.array([1.0, -1.0, -1.0])  # book (x, y, z) -> scene (x, -y, -z)
-    rim = (centre + R * (_RIM_COS[:, None] * h + _RIM_SIN[:, None] * u)) * to_scene
-    axis = (np.stack([centre - 0.45 * R * n, centre + 0.45 * R * n]) * to_scene)[None]
+    rim = (centre + R * (_RIM_COS[:, None] * h + _RIM_SIN[:, None] * u)) * _TO_SCENE
+    axis = np.empty((1, 2, 3))
+    axis[0, 0] = centre - 0.45 * R * n
+    axis[0, 1] = centre + 0.45 * R * n
+    axis *= _TO_SCENE
     lines = {
         "/patch/wheel/rim": LinesItem(
-            _polyline_segments(rim), np.array(colors.WHEEL, np.uint8), WHEEL_THICKNESS
+            _polyline_segments(rim, np.float32), np.array(colors.WHEEL, np.uint8), WHEEL_THICKNESS
         ),
         "/patch/wheel/axis": LinesItem(axis, np.array(colors.WHEEL_AXIS, np.uint8), WHEEL_THICKNESS),
     }
     top = centre + R * u
     if gamma_shown:
-        camber_text = f"γ = {math.degrees(pose.gamma):.3g}°, "
+        camber_text = f"γ = {math.degrees(gamma):.3g}°, "
     elif chi_gamma is not None and math.isfinite(chi_gamma):
         camber_text = f"χγ = {chi_gamma:.3g}, "
     else:
         camber_text = ""
     labels = {
         "/patch/labels/wheel": LabelItem(
-            f"wheel (×{R / p.Rr:.2g}): {camber_text}α = {math.degrees(pose.alpha):.3g}°",
-            book_to_scene(*(top + 0.1 * p.a * u)),
+            f"wheel (×{R / Rr:.2g}): {camber_text}α = {math.degrees(alpha):.3g}°",
+            (top + 0.1 * a * u) * _TO_SCENE,
         )
     }
-    info.update(
-        wheel_gamma_shown=bool(gamma_shown),
-        wheel_gamma=float(pose.gamma),
-        wheel_scale=float(R / p.Rr),
-        wheel_normal=book_to_scene(*n).tolist(),
-        wheel_centre=book_to_scene(*centre).tolist(),
-    )
+    info = {
+        "wheel_gamma_shown": bool(gamma_shown),
+        "wheel_gamma": float(gamma),
+        "wheel_scale": float(R / Rr),
+        "wheel_normal": (n * _TO_SCENE).tolist(),
+        "wheel_centre": (centre * _TO_SCENE).tolist(),
+    }
     return lines, labels, info
 
 
@@ -882,6 +973,35 @@ _EDGE_STYLE = {  # kind -> (colour, legend swatch, legend text)
     "travelling": (colors.TRAVELLING_EDGE, colors.TRAVELLING_EDGE_HEX, "travelling edge"),
 }
 _BRISTLE_COLORS = np.array([colors.SLIDING_EDGE, colors.ADHESION_EDGE], dtype=np.uint8)  # by adhesion
+_BRISTLE_SEGMENT_COLORS = np.repeat(_BRISTLE_COLORS[:, None, :], 2, axis=1)  # (2, 2, 3): both ends
+_EDGE_ORDER = {kind: k for k, kind in enumerate(_EDGE_STYLE)}
+
+# the last translucent pressure-like surface of each kind (bound, kinetic bound, pressure): qz
+# depends on the tyre only, so while a slip moves the same mesh serves every frame
+_LAST_PRESSURE: dict[tuple[Any, ...], tuple[Any, ...]] = {}
+
+
+def _pressure_mesh(
+    pad: _Padded, qz: np.ndarray, factor: float | None, hs: float, color: tuple[int, int, int], opacity: float
+) -> MeshItem:
+    """The surface of ``factor`` · qz (qz itself for None) at height scale ``hs``, one-colour;
+    the mesh of the last call with the same grid, qz, factor and scale is reused."""
+    kind = (color, opacity)
+    hit = _LAST_PRESSURE.get(kind)
+    if (
+        hit is not None
+        and hit[0] is pad
+        and hit[2] == factor
+        and hit[3] == hs
+        and hit[1].shape == qz.shape
+        and np.array_equal(hit[1], qz)
+    ):
+        return hit[4]
+    z = pad.values(qz if factor is None else factor * qz) * hs
+    m = _surface_mesh(pad, z, color=color, opacity=opacity)
+    m.vertices.flags.writeable = False
+    _LAST_PRESSURE[kind] = (pad, np.array(qz, copy=True), factor, hs, m)
+    return m
 
 
 def _edge_lines(
@@ -904,27 +1024,42 @@ def _edge_lines(
         parts.append((e.kind, pts))
     if not parts:
         return {}, []
+    # the polylines grouped by kind in a fixed order (the legend does not shuffle between
+    # frames), each kind's in the order given; all their segments in one array
+    parts.sort(key=lambda kq: _EDGE_ORDER[kq[0]])
     allp = np.concatenate([q for _, q in parts])
     _finite("edge points", allp)
-    sc = book_to_scene(allp[:, 0], allp[:, 1], 0.0)
+    n = allp.shape[0]
+    sc = np.empty((n, 3))
+    sc[:, 0] = allp[:, 0]
+    np.negative(allp[:, 1], out=sc[:, 1])
     sc[:, 2] = _height_at(pad, heights, allp[:, 0], allp[:, 1]) + lift
-    segs: dict[str, list[np.ndarray]] = {}
-    start = 0
-    for kind, q in parts:
-        seg = sc[start : start + len(q)]
-        start += len(q)
-        segs.setdefault(kind, []).append(np.stack([seg[:-1], seg[1:]], axis=1))
+    lengths = [len(q) for _, q in parts]
+    starts = np.ones(n - 1, dtype=bool)  # segment i joins points i and i + 1 of one polyline
+    ends = np.cumsum(lengths)[:-1] - 1
+    starts[ends] = False
+    i0 = np.flatnonzero(starts)
+    segs = np.empty((i0.size, 2, 3), dtype=np.float32)
+    segs[:, 0] = sc[i0]
+    segs[:, 1] = sc[i0 + 1]
+    counts: dict[str, int] = {}
+    for (kind, _), m in zip(parts, lengths):
+        counts[kind] = counts.get(kind, 0) + m - 1
     lines: dict[str, LinesItem] = {}
     legend: list[tuple[str, str]] = []
-    for kind in _EDGE_STYLE:  # a fixed order: the legend does not shuffle between frames
-        lst = segs.get(kind)
-        if not lst:
-            continue
+    start = 0
+    for kind, k in counts.items():
         col, hexcol, text = _EDGE_STYLE[kind]
         thick = EDGE_THICKNESS * (HIGHLIGHT_GAIN if kind in highlight else 1.0)
-        lines[f"/patch/edges/{kind}"] = LinesItem(np.concatenate(lst), np.array(col, dtype=np.uint8), thick)
+        lines[f"/patch/edges/{kind}"] = LinesItem(
+            segs[start : start + k], np.array(col, dtype=np.uint8), thick
+        )
+        start += k
         legend.append((text, hexcol))
     return lines, legend
+
+
+_CHECKED_FIELDS = ("x", "y", "qx", "qy", "qz", "ux", "uy")
 
 
 def build_patch_scene(
@@ -969,15 +1104,18 @@ def build_patch_scene(
     a = p.a
     lift = LIFT_FRAC * a
     finite_mu = math.isfinite(p.mu)
-    for name in ("x", "y", "qx", "qy", "qz", "ux", "uy"):
-        _finite(f"fields.{name}", np.asarray(getattr(f, name), dtype=float))
+    checked = [np.asarray(getattr(f, name), dtype=float) for name in _CHECKED_FIELDS]
+    # all finite when the sum of their sums is (a NaN or infinity anywhere makes it non-finite)
+    if not math.isfinite(sum(float(np.add.reduce(v, axis=None)) for v in checked)):
+        for name, v in zip(_CHECKED_FIELDS, checked):
+            _finite(f"fields.{name}", v)
 
-    hs = opts.height_scale if opts.height_scale is not None else auto_height_scale(p, opts)
-    mag = opts.bristle_magnification if opts.bristle_magnification is not None else auto_magnification(result)
-    q = {"qt": f.qt, "qx": f.qx, "qy": f.qy}[opts.quantity]
-    q = np.asarray(q, dtype=float)
-    if opts.height_scale is None:
-        hs = auto_height_scale(p, opts, float(np.max(np.abs(q))) if q.size else None)
+    ux, uy = np.asarray(f.ux, dtype=float), np.asarray(f.uy, dtype=float)
+    umax = float(np.max(np.hypot(ux, uy)))
+    mag = opts.bristle_magnification if opts.bristle_magnification is not None else _magnification(a, umax)
+    q = np.asarray(getattr(f, opts.quantity), dtype=float)  # qt, qx or qy
+    q_max = float(np.max(np.abs(q))) if q.size else None
+    hs = opts.height_scale if opts.height_scale is not None else auto_height_scale(p, opts, q_max)
     adh = np.asarray(f.adhesion, dtype=bool)
     signed = opts.signed
 
@@ -999,35 +1137,32 @@ def build_patch_scene(
 
     qz = np.asarray(f.qz, dtype=float)
     if opts.show_bound and finite_mu:
-        meshes["/patch/bound"] = _surface_mesh(
-            pad, pad.values(p.mu * qz) * hs, color=colors.BOUND, opacity=BOUND_OPACITY
-        )
+        meshes["/patch/bound"] = _pressure_mesh(pad, qz, p.mu, hs, colors.BOUND, BOUND_OPACITY)
         legend.append(("friction bound μqz", colors.BOUND_HEX))
         mu_k = getattr(p.friction, "mu_k", None)  # a law with a kinetic coefficient below μs
         if mu_k is not None and math.isfinite(float(mu_k)) and float(mu_k) < p.mu:
-            meshes["/patch/bound_kinetic"] = _surface_mesh(
-                pad, pad.values(float(mu_k) * qz) * hs, color=colors.BOUND_KINETIC, opacity=BOUND_OPACITY
+            meshes["/patch/bound_kinetic"] = _pressure_mesh(
+                pad, qz, float(mu_k), hs, colors.BOUND_KINETIC, BOUND_OPACITY
             )
             legend.append(("kinetic bound μk qz", colors.BOUND_KINETIC_HEX))
     if opts.show_pressure:
-        meshes["/patch/pressure"] = _surface_mesh(
-            pad, pad.values(qz) * hs, color=colors.PRESSURE, opacity=PRESSURE_OPACITY
-        )
+        meshes["/patch/pressure"] = _pressure_mesh(pad, qz, None, hs, colors.PRESSURE, PRESSURE_OPACITY)
         legend.append(("pressure qz", colors.PRESSURE_HEX))
 
-    # bristles
+    # bristles: segments root -> root + m·u, 0.003 a above the road (book z = −lift)
     if opts.show_bristles:
         s = opts.bristle_stride
         sl = (slice(None, None, s), slice(None, None, s))
-        x, y = np.asarray(f.x)[sl].ravel(), np.asarray(f.y)[sl].ravel()
-        ux, uy = np.asarray(f.ux)[sl].ravel(), np.asarray(f.uy)[sl].ravel()
-        root = book_to_scene(x, y, -lift)
-        tip = book_to_scene(x + mag * ux, y + mag * uy, -lift)
-        col = _BRISTLE_COLORS[adh[sl].ravel().astype(np.intp)]
-        if root.shape[0]:
-            lines["/patch/bristles"] = LinesItem(
-                np.stack([root, tip], axis=1), np.repeat(col[:, None, :], 2, axis=1), BRISTLE_THICKNESS
-            )
+        x, y = np.asarray(f.x, dtype=float)[sl].ravel(), np.asarray(f.y, dtype=float)[sl].ravel()
+        if x.size:
+            pts = np.empty((x.size, 2, 3), dtype=np.float32)
+            pts[:, 0, 0] = x
+            np.negative(y, out=pts[:, 0, 1])
+            pts[:, 1, 0] = x + mag * ux[sl].ravel()
+            pts[:, 1, 1] = -(y + mag * uy[sl].ravel())
+            pts[:, :, 2] = lift
+            col = _BRISTLE_SEGMENT_COLORS.take(adh[sl].ravel().astype(np.intp), axis=0)
+            lines["/patch/bristles"] = LinesItem(pts, col, BRISTLE_THICKNESS)
 
     # edges
     if opts.show_edges:
@@ -1062,35 +1197,41 @@ def build_patch_scene(
     if opts.show_vectors:
         # drawn above the tallest surface so the surfaces never hide them (O is straight below)
         zv = max((float(m.vertices[:, 2].max()) for m in meshes.values()), default=0.0) + VECTOR_LIFT_FRAC * a
-        o = np.array([0.0, 0.0, zv])
-        tip = book_to_scene(Fx * force_scale, Fy * force_scale, -zv)
+        tip = (Fx * force_scale, -(Fy * force_scale), zv)  # the scene point of book (Fx, Fy)·scale
         L = float(math.hypot(Fx, Fy) * force_scale)
         if L > 1e-6 * a:
             head = min(0.3 * L, 0.12 * a)
             lines["/patch/force"] = LinesItem(
-                _arrow(o, tip, head), np.array(colors.FORCE, np.uint8), VECTOR_THICKNESS
+                _arrow((0.0, 0.0, zv), tip, head), np.array(colors.FORCE, np.uint8), VECTOR_THICKNESS
             )
-            u = (tip - o) / L
             text = f"Ft = {_fmt(math.hypot(Fx, Fy), 'N', Fref)} "
             text += f"(Fx = {_fmt(Fx, 'N', Fref)}, Fy = {_fmt(Fy, 'N', Fref)})"
-            labels["/patch/labels/force"] = LabelItem(text, tip + 0.1 * a * u)
+            # 0.1 a beyond the tip, along the arrow
+            labels["/patch/labels/force"] = LabelItem(
+                text, (tip[0] + 0.1 * a * (tip[0] / L), tip[1] + 0.1 * a * (tip[1] / L), zv)
+            )
             legend.append(("force Ft", colors.FORCE_HEX))
         ext = min(moment_scale * abs(Mz), MOMENT_MAX_EXTENT)
         if has_moment:
             sg = 1.0 if Mz > 0 else -1.0  # +: clockwise seen from above = decreasing scene angle
             r = MOMENT_RADIUS_FRAC * a
             nseg = max(8, int(math.ceil(ext / (math.pi / 32))))
-            th = np.linspace(sg * ext / 2, -sg * ext / 2, nseg + 1)
-            arc = np.stack([r * np.cos(th), r * np.sin(th), np.full_like(th, zv)], axis=1)
+            th = _linspace(sg * ext / 2, -sg * ext / 2, nseg + 1)
+            arc = np.empty((nseg + 1, 3))
+            np.multiply(r, np.cos(th), out=arc[:, 0])
+            np.multiply(r, np.sin(th), out=arc[:, 1])
+            arc[:, 2] = zv
             end = arc[-1]
-            tang = np.array([sg * math.sin(th[-1]), -sg * math.cos(th[-1]), 0.0])
+            t_end = float(th[-1])
             head = 0.1 * a
-            barbs = _arrow(end - tang * head, end, head)[1:]
-            lines["/patch/moment"] = LinesItem(
-                np.concatenate([_polyline_segments(arc), barbs]),
-                np.array(colors.MOMENT, np.uint8),
-                VECTOR_THICKNESS,
-            )
+            tang0, tang1 = sg * math.sin(t_end), -sg * math.cos(t_end)
+            tail = (end[0] - tang0 * head, end[1] - tang1 * head, end[2] - 0.0 * head)
+            barbs = _arrow(tail, end, head)[1:]
+            segs = np.empty((nseg + 2, 2, 3), dtype=np.float32)
+            segs[:nseg, 0] = arc[:-1]
+            segs[:nseg, 1] = arc[1:]
+            segs[nseg:] = barbs
+            lines["/patch/moment"] = LinesItem(segs, np.array(colors.MOMENT, np.uint8), VECTOR_THICKNESS)
             mid = arc[len(arc) // 2]
             labels["/patch/labels/moment"] = LabelItem(
                 f"Mz = {_fmt(Mz, 'N·m', Fref * a)}", np.array([mid[0] * 1.45, mid[1] * 1.45, zv])
@@ -1126,8 +1267,8 @@ def build_patch_scene(
         "moment_sense": sense,
         "vmin": float(vmin),
         "vmax": float(vmax),
-        "value_max": float(np.max(np.abs(q))),
-        "max_deflection": float(np.max(np.hypot(f.ux, f.uy))),
+        "value_max": q_max if q_max is not None else float(np.max(np.abs(q))),
+        "max_deflection": umax,
     }
     lines = _scaled(lines, opts.line_scale)
     return SceneData(meshes, lines, labels, _colorbar(opts.quantity, signed, vmin, vmax), legend, info)
