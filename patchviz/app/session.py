@@ -743,11 +743,14 @@ def write_uplot(handle: Any, pd: PlotData, sigs: dict[str, Any], key: str, highl
         series[1]["label"] = f"{series[1]['label']} (current)"
     sig = (tuple(x.get("label") for x in series), tuple(a.get("label") for a in kw["axes"]), kw["title"])
     last = sigs.get(key)
-    if last is None or last[0] != sig:
-        handle.series = tuple(series)
-        handle.axes = tuple(kw["axes"])
-        handle.title = kw["title"]
-        handle.padding = tuple(kw["padding"])
+    if last is None or last[0] != sig:  # plain dicts, str and ints: already the wire form
+        set_prop_fast(handle, "series", tuple(series))
+        set_prop_fast(handle, "axes", tuple(kw["axes"]))
+        if handle.title != kw["title"]:
+            set_prop_fast(handle, "title", kw["title"])
+        padding = tuple(kw["padding"])
+        if handle.padding != padding:
+            set_prop_fast(handle, "padding", padding)
     set_prop_fast(handle, "data", tuple(np.asarray(a, dtype=np.float64) for a in kw["data"]))
     scales = repr(kw["scales"])
     if last is None or last[1] != scales:

@@ -73,6 +73,13 @@ def _branches(x: np.ndarray, y: np.ndarray, xtol: float, ytol: float) -> list[tu
     x, y = x[ok], y[ok]
     if x.size == 0:
         return []
+    if x.size > 1:  # the common case, at array speed: strictly monotone steps of more than xtol
+        dx = np.diff(x)
+        if bool(np.all(np.abs(dx) > xtol)):
+            if bool(np.all(dx > 0)):
+                return [(x, y)]
+            if bool(np.all(dx < 0)):
+                return [(x[::-1].copy(), y[::-1].copy())]
     # merge consecutive duplicates of x (keep the first) when y agrees; else break there
     pieces: list[list[int]] = [[0]]
     for i in range(1, x.size):
@@ -262,15 +269,15 @@ def with_marker(base: PlotData, marker: tuple[float, float] | None) -> PlotData:
     if i < x.size and x[i] == mx:
         grid, ys = x, list(base.ys)
     else:
-        grid = np.insert(x, i, mx)
+        grid = _inserted(x, i, mx)
         ys = []
         for y in base.ys:
-            if 0 < i < x.size and np.isfinite(y[i - 1]) and np.isfinite(y[i]):
+            if 0 < i < x.size and math.isfinite(y[i - 1]) and math.isfinite(y[i]):
                 t = (mx - x[i - 1]) / (x[i] - x[i - 1])
                 v = y[i - 1] + t * (y[i] - y[i - 1])
             else:
                 v = np.nan
-            ys.append(np.insert(y, i, v))
+            ys.append(_inserted(y, i, v))
     m = np.full(grid.shape, np.nan)
     m[i] = my
     ys.append(m)
@@ -289,6 +296,15 @@ def with_marker(base: PlotData, marker: tuple[float, float] | None) -> PlotData:
         marker_series_index=len(ys) - 1,
         styles=(*base.styles, "solid"),
     )
+
+
+def _inserted(a: np.ndarray, i: int, v: float) -> np.ndarray:
+    """``np.insert(a, i, v)`` for a 1-D float array and 0 <= i <= a.size."""
+    out = np.empty(a.size + 1, dtype=a.dtype)
+    out[:i] = a[:i]
+    out[i] = v
+    out[i + 1 :] = a[i:]
+    return out
 
 
 def uplot_kwargs(pd: PlotData) -> dict:

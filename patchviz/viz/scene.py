@@ -841,13 +841,17 @@ def wheel_frame(gamma: float, alpha: float) -> tuple[np.ndarray, np.ndarray, np.
     down to the road on the side the wheel leans to: from the wheel centre Rr·u the axis meets
     the road at Rr/sin γ on that side, where the cambering centre Cγ lies for εγ = 0 ((1.7),
     (5.10))."""
+    h, u, n = _wheel_axes(gamma, alpha)
+    return np.array(h), np.array(u), np.array(n)
+
+
+def _wheel_axes(gamma: float, alpha: float) -> tuple[tuple[float, float, float], ...]:
+    """:func:`wheel_frame` as tuples of floats (the per-frame wheel, without small arrays)."""
     ca, sa, cg, sg = math.cos(alpha), math.sin(alpha), math.cos(gamma), math.sin(gamma)
-    h = np.array([ca, sa, 0.0])
-    r = np.array([-sa, ca, 0.0])  # right of the heading
-    down = np.array([0.0, 0.0, 1.0])
-    u = sg * r - cg * down
-    n = cg * r + sg * down
-    return h, u, n
+    r = (-sa, ca, 0.0)  # right of the heading; down is (0, 0, 1)
+    u = (sg * r[0] - cg * 0.0, sg * r[1] - cg * 0.0, sg * r[2] - cg * 1.0)
+    n = (cg * r[0] + sg * 0.0, cg * r[1] + sg * 0.0, cg * r[2] + sg * 1.0)
+    return (ca, sa, 0.0), u, n
 
 
 _RIM_T = np.linspace(0.0, 2.0 * math.pi, 97)
@@ -913,6 +917,8 @@ def wheel_items(
 # a slider that leaves the wheel pose alone (μ, Fz, a stiffness) does not rebuild it every frame
 _LAST_WHEEL: dict[str, tuple[Any, ...]] = {}
 _TO_SCENE = np.array([1.0, -1.0, -1.0])  # book (x, y, z) -> scene (x, -y, -z)
+_WHEEL_RGB = np.array(colors.WHEEL, np.uint8)
+_WHEEL_AXIS_RGB = np.array(colors.WHEEL_AXIS, np.uint8)
 
 
 def _wheel_geometry(
@@ -920,20 +926,23 @@ def _wheel_geometry(
 ) -> tuple[dict[str, LinesItem], dict[str, LabelItem], dict[str, Any]]:
     """The wheel's lines, label and info of :func:`wheel_items` for a drawable pose."""
     R = min(Rr, WHEEL_RADIUS_FRAC * a)
-    h, u, n = wheel_frame(gamma, alpha)
-    centre = R * u  # the rim touches the road at O
-    rim = (centre + R * (_RIM_COS[:, None] * h + _RIM_SIN[:, None] * u)) * _TO_SCENE
-    axis = np.empty((1, 2, 3))
-    axis[0, 0] = centre - 0.45 * R * n
-    axis[0, 1] = centre + 0.45 * R * n
-    axis *= _TO_SCENE
+    h, u, n = _wheel_axes(gamma, alpha)
+    centre = (R * u[0], R * u[1], R * u[2])  # the rim touches the road at O
+    rim = _RIM_COS[:, None] * np.array(h)
+    rim += _RIM_SIN[:, None] * np.array(u)
+    rim *= R
+    rim += centre
+    rim *= _TO_SCENE
+    k = 0.45 * R
+    ts = (1.0, -1.0, -1.0)  # book (x, y, z) -> scene (x, -y, -z)
+    back = [(centre[i] - k * n[i]) * ts[i] for i in range(3)]
+    front = [(centre[i] + k * n[i]) * ts[i] for i in range(3)]
+    axis = np.array([[back, front]])
     lines = {
-        "/patch/wheel/rim": LinesItem(
-            _polyline_segments(rim, np.float32), np.array(colors.WHEEL, np.uint8), WHEEL_THICKNESS
-        ),
-        "/patch/wheel/axis": LinesItem(axis, np.array(colors.WHEEL_AXIS, np.uint8), WHEEL_THICKNESS),
+        "/patch/wheel/rim": LinesItem(_polyline_segments(rim, np.float32), _WHEEL_RGB, WHEEL_THICKNESS),
+        "/patch/wheel/axis": LinesItem(axis, _WHEEL_AXIS_RGB, WHEEL_THICKNESS),
     }
-    top = centre + R * u
+    top = [centre[i] + R * u[i] for i in range(3)]
     if gamma_shown:
         camber_text = f"γ = {math.degrees(gamma):.3g}°, "
     elif chi_gamma is not None and math.isfinite(chi_gamma):
@@ -943,15 +952,15 @@ def _wheel_geometry(
     labels = {
         "/patch/labels/wheel": LabelItem(
             f"wheel (×{R / Rr:.2g}): {camber_text}α = {math.degrees(alpha):.3g}°",
-            (top + 0.1 * a * u) * _TO_SCENE,
+            [(top[i] + 0.1 * a * u[i]) * ts[i] for i in range(3)],
         )
     }
     info = {
         "wheel_gamma_shown": bool(gamma_shown),
         "wheel_gamma": float(gamma),
         "wheel_scale": float(R / Rr),
-        "wheel_normal": (n * _TO_SCENE).tolist(),
-        "wheel_centre": (centre * _TO_SCENE).tolist(),
+        "wheel_normal": [n[i] * ts[i] for i in range(3)],
+        "wheel_centre": [centre[i] * ts[i] for i in range(3)],
     }
     return lines, labels, info
 
@@ -975,6 +984,8 @@ _EDGE_STYLE = {  # kind -> (colour, legend swatch, legend text)
 _BRISTLE_COLORS = np.array([colors.SLIDING_EDGE, colors.ADHESION_EDGE], dtype=np.uint8)  # by adhesion
 _BRISTLE_SEGMENT_COLORS = np.repeat(_BRISTLE_COLORS[:, None, :], 2, axis=1)  # (2, 2, 3): both ends
 _EDGE_ORDER = {kind: k for k, kind in enumerate(_EDGE_STYLE)}
+_EDGE_RGB = {kind: np.array(style[0], dtype=np.uint8) for kind, style in _EDGE_STYLE.items()}
+_SEGMENT_ENDS = np.array([0, 1])  # a segment's points: i and i + 1
 
 # the last translucent pressure-like surface of each kind (bound, kinetic bound, pressure): qz
 # depends on the tyre only, so while a slip moves the same mesh serves every frame
@@ -1010,9 +1021,10 @@ def _edge_lines(
     """The edges of ``result`` drawn on the stress surface (lifted by ``lift``), one line node
     per kind; the heights of every edge point are interpolated in one pass."""
     grid = result.grid
-    parts: list[tuple[str, np.ndarray]] = []
+    parts: list[tuple[int, str, np.ndarray]] = []
     for e in result.edges:
-        if e.kind not in _EDGE_STYLE:
+        order = _EDGE_ORDER.get(e.kind)
+        if order is None:
             continue
         pts = np.asarray(e.points, dtype=float).reshape(-1, 2)
         if pts.shape[0] == 0:
@@ -1021,42 +1033,48 @@ def _edge_lines(
             j = int(np.argmin(np.abs(grid.eta - pts[0, 1])))
             w = 0.5 * float(grid.width[j])
             pts = np.array([[pts[0, 0], pts[0, 1] - w], [pts[0, 0], pts[0, 1] + w]])
-        parts.append((e.kind, pts))
+        parts.append((order, e.kind, pts))
     if not parts:
         return {}, []
     # the polylines grouped by kind in a fixed order (the legend does not shuffle between
-    # frames), each kind's in the order given; all their segments in one array
-    parts.sort(key=lambda kq: _EDGE_ORDER[kq[0]])
-    allp = np.concatenate([q for _, q in parts])
+    # frames), each kind's in the order given; all their points in one array, scene
+    # coordinates on the surface, and the segments gathered from it by index
+    parts.sort(key=_first)
+    allp = np.concatenate([q for _, _, q in parts]) if len(parts) > 1 else parts[0][2]
     _finite("edge points", allp)
     n = allp.shape[0]
-    sc = np.empty((n, 3))
-    sc[:, 0] = allp[:, 0]
-    np.negative(allp[:, 1], out=sc[:, 1])
-    sc[:, 2] = _height_at(pad, heights, allp[:, 0], allp[:, 1]) + lift
-    lengths = [len(q) for _, q in parts]
-    starts = np.ones(n - 1, dtype=bool)  # segment i joins points i and i + 1 of one polyline
-    ends = np.cumsum(lengths)[:-1] - 1
-    starts[ends] = False
-    i0 = np.flatnonzero(starts)
-    segs = np.empty((i0.size, 2, 3), dtype=np.float32)
-    segs[:, 0] = sc[i0]
-    segs[:, 1] = sc[i0 + 1]
+    x, y = allp[:, 0], allp[:, 1]
+    sc = np.empty((n, 3), dtype=np.float32)
+    sc[:, 0] = x
+    sc[:, 1] = -y
+    sc[:, 2] = _height_at(pad, heights, x, y) + lift
     counts: dict[str, int] = {}
-    for (kind, _), m in zip(parts, lengths):
-        counts[kind] = counts.get(kind, 0) + m - 1
+    ends: list[int] = []  # the last point of each polyline but the last: no segment from it
+    m = 0
+    for _, kind, q in parts:
+        counts[kind] = counts.get(kind, 0) + len(q) - 1
+        m += len(q)
+        ends.append(m - 1)
+    i0 = np.arange(n - 1)
+    if len(parts) > 1:
+        keep = np.ones(n - 1, dtype=bool)
+        keep[ends[:-1]] = False
+        i0 = i0[keep]
+    segs = sc[i0[:, None] + _SEGMENT_ENDS]  # (segments, 2, 3)
     lines: dict[str, LinesItem] = {}
     legend: list[tuple[str, str]] = []
     start = 0
     for kind, k in counts.items():
-        col, hexcol, text = _EDGE_STYLE[kind]
+        _, hexcol, text = _EDGE_STYLE[kind]
         thick = EDGE_THICKNESS * (HIGHLIGHT_GAIN if kind in highlight else 1.0)
-        lines[f"/patch/edges/{kind}"] = LinesItem(
-            segs[start : start + k], np.array(col, dtype=np.uint8), thick
-        )
+        lines[f"/patch/edges/{kind}"] = LinesItem(segs[start : start + k], _EDGE_RGB[kind], thick)
         start += k
         legend.append((text, hexcol))
     return lines, legend
+
+
+def _first(t: tuple[Any, ...]) -> Any:
+    return t[0]
 
 
 _CHECKED_FIELDS = ("x", "y", "qx", "qy", "qz", "ux", "uy")
