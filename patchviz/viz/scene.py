@@ -218,7 +218,7 @@ class MeshItem:
         if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
             raise ValueError(f"mesh shapes vertices {v.shape}, faces {f.shape}; valid: (V, 3), (F, 3)")
         _finite("mesh vertices", v)
-        if f.size and int(f.max()) >= v.shape[0]:
+        if f.size and _max_index(f) >= v.shape[0]:
             raise ValueError(f"mesh faces index vertex {int(f.max())} of {v.shape[0]}")
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "faces", f)
@@ -235,6 +235,24 @@ class MeshItem:
         if not (0.0 <= o <= 1.0):
             raise ValueError(f"opacity = {self.opacity!r} is out of range; valid range: [0, 1]")
         object.__setattr__(self, "opacity", o)
+
+
+_FACES_MAX: dict[int, tuple[np.ndarray, int]] = {}  # id -> (read-only faces, largest index)
+
+
+def _max_index(f: np.ndarray) -> int:
+    """``int(f.max())``, kept for the read-only face arrays that own their data (the cached
+    grid topologies, met by every frame of a surface)."""
+    if f.flags.writeable or f.base is not None:
+        return int(f.max())
+    hit = _FACES_MAX.get(id(f))
+    if hit is not None and hit[0] is f:
+        return hit[1]
+    m = int(f.max())
+    if len(_FACES_MAX) >= 256:
+        _FACES_MAX.clear()
+    _FACES_MAX[id(f)] = (f, m)
+    return m
 
 
 @dataclass(frozen=True)
@@ -280,7 +298,9 @@ class LabelItem:
 
     def __post_init__(self) -> None:
         p = np.asarray(self.position, dtype=float).reshape(3)
-        _finite(f"label {self.text!r} position", p)
+        x, y, z = p.tolist()
+        if not math.isfinite(x + y + z):  # a non-finite coordinate (or an overflowing sum)
+            _finite(f"label {self.text!r} position", p)
         object.__setattr__(self, "position", p)
 
 
