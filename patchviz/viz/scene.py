@@ -416,7 +416,7 @@ class _Padded:
     zero: np.ndarray  # rows whose values are forced to 0 (ellipse tips)
 
     def values(self, v: np.ndarray) -> np.ndarray:
-        out = np.asarray(v, dtype=float)[self.src].copy()
+        out = np.asarray(v, dtype=float)[self.src]  # a new array (an index array takes a copy)
         out[self.zero] = 0.0
         return out
 
