@@ -41,8 +41,13 @@ client receipt can be split even with the server in a child process. The browser
 throttles slider input to one message per 50 ms and needs its own time to draw a frame; neither
 is included.
 
+The phases are timed by the wall clock, or with ``--cpu-phases`` by the render thread's CPU
+(``time.thread_time``: waits for the interpreter lock held by viser's event loop or by the
+in-process client, e.g. in the flush, then count for nothing); "rest of render" is the render
+less its timed phases, on the same clock.
+
 Run:  python benchmarks/bench_explorer.py --updates 200 --interval 0.0 --grid 100 40
-      [--mode inprocess|subprocess|both] [--phi 0] [--profile]
+      [--mode inprocess|subprocess|both] [--phi 0] [--profile] [--cpu-phases]
 """
 
 from __future__ import annotations
@@ -99,7 +104,7 @@ class RenderProbe:
     in the session module, ``api.solve``, ``build_patch_scene`` and ``build_static_scene``. The
     wrappers only read ``time.perf_counter``."""
 
-    def __init__(self, session: Any, profile: bool = False) -> None:
+    def __init__(self, session: Any, profile: bool = False, cpu_phases: bool = False) -> None:
         import patchviz.app.session as session_module
 
         self.session = session
@@ -136,16 +141,18 @@ class RenderProbe:
 
         worker._render = timed_render
 
+        clock = time.thread_time if cpu_phases else time.perf_counter  # --cpu-phases: the thread's CPU
+
         def timer(phase: str, fn: Callable[..., Any]) -> Callable[..., Any]:
             def wrapped(*args: Any, **kwargs: Any) -> Any:
                 rec = self._current
                 if rec is None or threading.current_thread() is not worker._thread:
                     return fn(*args, **kwargs)
-                t0 = time.perf_counter()
+                t0 = clock()
                 try:
                     return fn(*args, **kwargs)
                 finally:
-                    rec[phase] += time.perf_counter() - t0
+                    rec[phase] += clock() - t0
 
             return wrapped
 
@@ -219,19 +226,20 @@ class LocalServer:
 
     name = "in-process"
 
-    def __init__(self, grid: tuple[int, int], phi: float, profile: bool) -> None:
+    def __init__(self, grid: tuple[int, int], phi: float, profile: bool, cpu_phases: bool = False) -> None:
         from patchviz.app.server import ExplorerServer
 
         self.app = ExplorerServer(scenario=make_scenario(grid, phi), host="127.0.0.1", port=0)
         self.port = self.app.port
         self.profile = profile
+        self.cpu_phases = cpu_phases
         self.probe: RenderProbe | None = None
 
     def attach(self) -> dict[str, Any]:
         session = wait_session(self.app)
         if not session.worker.wait_idle(TIMEOUT):
             raise TimeoutError("first render did not finish")
-        self.probe = RenderProbe(session, profile=self.profile)
+        self.probe = RenderProbe(session, profile=self.profile, cpu_phases=self.cpu_phases)
         return {"rest": session.worker._rest, "grid": list(session.scenario.solve.grid)}
 
     def reset(self) -> None:
@@ -255,8 +263,10 @@ class ChildServer:
 
     name = "subprocess"
 
-    def __init__(self, grid: tuple[int, int], phi: float, profile: bool) -> None:
+    def __init__(self, grid: tuple[int, int], phi: float, profile: bool, cpu_phases: bool = False) -> None:
         cmd = [sys.executable, str(Path(__file__).resolve()), "--serve-child", "--grid", *map(str, grid)]
+        if cpu_phases:
+            cmd.append("--cpu-phases")
         cmd += ["--phi", repr(phi)]
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         self.proc = subprocess.Popen(
@@ -306,8 +316,8 @@ class ChildServer:
             self.proc.wait()
 
 
-def serve_child(grid: tuple[int, int], phi: float) -> None:
-    server = LocalServer(grid, phi, profile=False)
+def serve_child(grid: tuple[int, int], phi: float, cpu_phases: bool = False) -> None:
+    server = LocalServer(grid, phi, profile=False, cpu_phases=cpu_phases)
 
     def say(obj: dict[str, Any]) -> None:
         sys.stdout.write(CHILD_TAG + json.dumps(obj) + "\n")
@@ -567,7 +577,7 @@ def _first_after(recs: list[dict[str, Any]], t: float, coarse: bool | None) -> d
     return None
 
 
-def report(res: dict[str, Any]) -> str:
+def report(res: dict[str, Any], cpu_phases: bool = False) -> str:
     lines = [
         f"== {res['mode']} server ==",
         f"{'':44s} {'n':>5s} {'p50':>9s} {'p95':>9s} {'max':>9s} {'mean':>9s}",
@@ -647,7 +657,7 @@ def report(res: dict[str, Any]) -> str:
     n_cp = sum(u["coarse_has_plots"] for u in rest_rows)
     lines.append(f"  coarse frames (before the rest) that carried plots: {n_cp} of {len(rest_rows)}")
 
-    lines.append("server render phases, mean ms:")
+    lines.append(f"server render phases, mean ms ({'render thread CPU' if cpu_phases else 'wall clock'}):")
     lines.append(f"  {'':14s} {'coarse':>8s} {'full':>8s}   (coarse renders of (a), full renders of (b))")
     for phase in PHASES:
         a = [r[phase] for r in r_in if r["coarse"]]
@@ -655,8 +665,9 @@ def report(res: dict[str, Any]) -> str:
         lines.append(
             f"  {phase:14s} {1e3 * float(np.mean(a)) if a else math.nan:8.2f} {1e3 * float(np.mean(b)):8.2f}"
         )
-    a = [(r["t1"] - r["t0"]) - sum(r[p] for p in PHASES) for r in r_in if r["coarse"]]
-    b = [(r["t1"] - r["t0"]) - sum(r[p] for p in PHASES) for r in r_re if not r["coarse"]]
+    k0, k1 = ("cpu0", "cpu1") if cpu_phases else ("t0", "t1")
+    a = [(r[k1] - r[k0]) - sum(r[p] for p in PHASES) for r in r_in if r["coarse"]]
+    b = [(r[k1] - r[k0]) - sum(r[p] for p in PHASES) for r in r_re if not r["coarse"]]
     lines.append(f"  {'rest of render':14s} {1e3 * float(np.mean(a)):8.2f} {1e3 * float(np.mean(b)):8.2f}")
     return "\n".join(lines)
 
@@ -675,11 +686,16 @@ def main() -> None:
     ap.add_argument("--phi", type=float, default=0.0, help="spin ϕ (1/m); non-zero takes the numerical route")
     ap.add_argument("--mode", choices=("inprocess", "subprocess", "both"), default="both")
     ap.add_argument("--profile", action="store_true", help="cProfile extra renders (in-process only)")
+    ap.add_argument(
+        "--cpu-phases",
+        action="store_true",
+        help="time the phases by the render thread's CPU (time.thread_time), not the wall clock",
+    )
     ap.add_argument("--serve-child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     grid = (int(args.grid[0]), int(args.grid[1]))
     if args.serve_child:
-        serve_child(grid, args.phi)
+        serve_child(grid, args.phi, args.cpu_phases)
         return
     if args.rest_updates is None:
         args.rest_updates = args.updates
@@ -700,12 +716,12 @@ def main() -> None:
     modes = ("inprocess", "subprocess") if args.mode == "both" else (args.mode,)
     for mode in modes:
         cls = LocalServer if mode == "inprocess" else ChildServer
-        server = cls(grid, args.phi, args.profile)
+        server = cls(grid, args.phi, args.profile, args.cpu_phases)
         try:
             res = run_mode(server, args)
         finally:
             server.close()
-        print(report(res), flush=True)
+        print(report(res, args.cpu_phases), flush=True)
         if res.get("profile"):
             print(res["profile"])
 
