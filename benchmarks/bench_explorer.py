@@ -189,6 +189,7 @@ class RenderProbe:
 
     def profile_text(self, top: int = 18) -> str:
         sort = os.environ.get("BENCH_PROFILE_SORT", "cumulative")  # or "tottime"
+        top = int(os.environ.get("BENCH_PROFILE_TOP", top))  # lines per profile
         out = io.StringIO()
         if not self.profilers:
             return ""

@@ -377,7 +377,7 @@ def _unicode_ok(stream: TextIO) -> bool:
 def _g(x: Any, spec: str = ".6g") -> str:
     if isinstance(x, str):
         return x
-    return format(float(x), spec)
+    return format(float(x) + 0.0, spec)  # + 0.0: a negative zero is printed as 0
 
 
 def format_table(scn: Scenario, d: dict[str, Any], unicode: bool = True) -> str:

@@ -369,3 +369,14 @@ def test_a_shipped_presets_name_stands_for_its_file(capsys, tmp_path, monkeypatc
     rc, out, err = run(capsys, "solve", "fig_9_9")
     assert rc == 2 and out == "" and len(err.strip().splitlines()) == 1
     assert "'fig_9_9'" in err and "no shipped preset of that name" in err and "fig_3_5" in err
+
+
+def test_no_negative_zero_in_the_readouts(capsys):
+    """Full sliding gives Mz = 0 and the trail −Mz/Fy = −0.0: the table and the explorer's
+    readout show 0, not "-0"."""
+    from patchviz.app.session import _fmt
+
+    assert cli.main(["solve", "default", "--set", "slip.sigma_y=0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "pneumatic trail" in out and " -0 " not in out and " -0\n" not in out, out
+    assert _fmt(-0.0, "mm") == "0 mm" and _fmt(-2.5e-3, "m") == "-0.0025 m"

@@ -116,7 +116,7 @@ def _fmt(v: float, unit: str = "", digits: int = 4) -> str:
         return "–"
     if not math.isfinite(v):
         return "∞" if v > 0 else "−∞"
-    s = f"{v:.{digits}g}"
+    s = f"{v + 0.0:.{digits}g}"  # + 0.0: a negative zero is shown as 0
     return f"{s} {unit}".strip()
 
 
