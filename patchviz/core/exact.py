@@ -1065,32 +1065,21 @@ def _transient_kernel(s_out, H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg,
     nn = px.shape[0]
     for m in range(s_out.shape[0]):
         S = s_out[m]
-        fx = 0.0
-        fy = 0.0
-        mz = 0.0
-        ad = 0.0
+        acc = (0.0, 0.0, 0.0, 0.0)
         for i in range(nn):
             zx, zy, vs, e, age = _traced_node(
                 S, px[i], py[i], qlim[i], H, sxk, syk, pgk, ppk, init_mode, i_sx, i_sy, i_pg, i_pp, kx, ky,
                 fk, fw, tol, a, b, rect, pk, pw,
             )  # fmt: skip
-            qx = kx * zx
-            qy = ky * zy
-            fx += w[i] * qx
-            fy += w[i] * qy
-            mz += w[i] * (px[i] * qy - py[i] * qx)
-            if e <= tol:
-                ad += w[i]
+            acc = exact_march.add_point(acc, w[i], px[i], py[i], zx, zy, kx, ky, e <= tol)
             if store:
                 ux_o[m, i] = zx
                 uy_o[m, i] = zy
                 vs_o[m, i] = vs
                 ex_o[m, i] = e
                 sig_o[m, i] = age
-        out[m, 0] = fx
-        out[m, 1] = fy
-        out[m, 2] = mz
-        out[m, 3] = ad
+        for k in range(4):
+            out[m, k] = acc[k]
 
 
 @njit(cache=True, nogil=True)

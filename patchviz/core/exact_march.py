@@ -775,6 +775,17 @@ def march_arcs(
 
 
 @njit(cache=True, nogil=True, inline="always")
+def add_point(acc, w, x, y, zx, zy, kx, ky, adheres):  # pragma: no cover
+    """``acc`` = (Fx, Fy, Mz, adhesion area) plus one quadrature point of weight ``w`` (m²) at
+    (x, y) (m) with the deflection (zx, zy) (m): q = K u (2.5), (2.24a), (2.24b); its area
+    counts as adhering when ``adheres``."""
+    qx = kx * zx
+    qy = ky * zy
+    return (acc[0] + w * qx, acc[1] + w * qy, acc[2] + w * (x * qy - y * qx),
+            acc[3] + (w if adheres else 0.0))  # fmt: skip
+
+
+@njit(cache=True, nogil=True, inline="always")
 def on_own_limit(zx, zy, e, rs, rw, q, kx, ky, tol, mu_s):  # pragma: no cover
     """An interpolated node deflection (m) put on the node's own friction limit: a sliding node
     (excess e > tol) onto |K u| = ratio · q, the ratio |K u|/qz interpolated from the sliding
@@ -804,10 +815,7 @@ def to_nodes(
 
     ζ'' along the trajectory where the bristle adheres, from (5.4c) and (2.12) (complex
     notation, ϕ = ϕγ + ϕψ): ζ'' = iϕψ ζ' + iϕ x' = −ϕψ² ζ + iϕψ σ − iϕ + ϕ(ϕγ − ϕψ) x."""
-    fx = 0.0
-    fy = 0.0
-    mz = 0.0
-    ad = 0.0
+    acc = (0.0, 0.0, 0.0, 0.0)
     ph = pg + pp
     p2 = pp * pp
     cx = ph * (pg - pp)
@@ -836,13 +844,7 @@ def to_nodes(
             e = -1.0
         else:
             zx, zy = on_own_limit(zx, zy, e, rs, rw, qlim[i], kx, ky, tol, mu_s)
-        qx = kx * zx
-        qy = ky * zy
-        fx += w[i] * qx
-        fy += w[i] * qy
-        mz += w[i] * (px[i] * qy - py[i] * qx)
-        if e <= tol:
-            ad += w[i]
+        acc = add_point(acc, w[i], px[i], py[i], zx, zy, kx, ky, e <= tol)
         if store:
             v = 0.0
             for k in range(ns):
@@ -851,7 +853,7 @@ def to_nodes(
             uy[i] = zy
             ex[i] = e
             vs[i] = v if v > 0.0 else 0.0
-    return fx, fy, mz, ad
+    return acc
 
 
 @njit(cache=True, nogil=True)
@@ -863,10 +865,7 @@ def sample_forces(S, q, sw, spx, spy, kx, ky, tol, mu_inf, mu_s):  # pragma: no 
     identity inside the patch, where the march left it there, and at an exit whose pressure
     vanishes (3.9) the limit 0 of the stress, where the stored state is the continuation of
     the inner solution (:func:`march_arcs`)."""
-    fx = 0.0
-    fy = 0.0
-    mz = 0.0
-    ad = 0.0
+    acc = (0.0, 0.0, 0.0, 0.0)
     for i in range(sw.shape[0]):
         zx = S[i, 0]
         zy = S[i, 1]
@@ -875,14 +874,8 @@ def sample_forces(S, q, sw, spx, spy, kx, ky, tol, mu_inf, mu_s):  # pragma: no 
             e = -1.0
         else:
             zx, zy = on_own_limit(zx, zy, e, S[i, 3], S[i, 4], q[i], kx, ky, tol, mu_s)
-        qx = kx * zx
-        qy = ky * zy
-        fx += sw[i] * qx
-        fy += sw[i] * qy
-        mz += sw[i] * (spx[i] * qy - spy[i] * qx)
-        if e <= tol:
-            ad += sw[i]
-    return fx, fy, mz, ad
+        acc = add_point(acc, sw[i], spx[i], spy[i], zx, zy, kx, ky, e <= tol)
+    return acc
 
 
 @njit(cache=True, nogil=True)
