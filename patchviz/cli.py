@@ -43,6 +43,7 @@ from typing import Any, NoReturn, TextIO
 from . import __version__
 from .scenario import Scenario, load_scenario
 from .summary import summary, transient_summary
+from .viz.scene import round_off_to_zero
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -423,7 +424,10 @@ def format_table(scn: Scenario, d: dict[str, Any], unicode: bool = True) -> str:
     for label, key, unit in rows:
         if key not in d or isinstance(d[key], list):
             continue
-        lines.append(f"  {label:<{width}}{_g(d[key], '>14.6g')}  {unit}".rstrip())
+        v = d[key]
+        if key in ("Fx", "Fy", "Ft", "Mz") and not isinstance(v, str):  # round-off of a vanishing force
+            v = round_off_to_zero(v, t.Fz * (t.a if key == "Mz" else 1.0))
+        lines.append(f"  {label:<{width}}{_g(v, '>14.6g')}  {unit}".rstrip())
     method = str(d.get("method", ""))
     if d.get("model"):
         method += f" ({d['model']})"

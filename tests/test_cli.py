@@ -373,10 +373,15 @@ def test_a_shipped_presets_name_stands_for_its_file(capsys, tmp_path, monkeypatc
 
 def test_no_negative_zero_in_the_readouts(capsys):
     """Full sliding gives Mz = 0 and the trail −Mz/Fy = −0.0: the table and the explorer's
-    readout show 0, not "-0"."""
+    readout show 0, not "-0"; the explorer's forces show their round-off as 0."""
     from patchviz.app.session import _fmt
 
     assert cli.main(["solve", "default", "--set", "slip.sigma_y=0.5"]) == 0
     out = capsys.readouterr().out
     assert "pneumatic trail" in out and " -0 " not in out and " -0\n" not in out, out
     assert _fmt(-0.0, "mm") == "0 mm" and _fmt(-2.5e-3, "m") == "-0.0025 m"
+    # the round-off of a vanishing force (pure lateral slip with spin: Fx ~ 1e-13 N) shows 0
+    assert _fmt(8.5e-14, "N", ref=3000.0) == "0 N" and _fmt(-0.5, "N", ref=3000.0) == "-0.5 N"
+    assert cli.main(["solve", "default", "--set", "slip.phi=6"]) == 0
+    fx = next(ln for ln in capsys.readouterr().out.splitlines() if ln.split()[:1] == ["Fx"])
+    assert fx.split()[1] == "0", fx

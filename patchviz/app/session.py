@@ -46,7 +46,14 @@ from ..presets import PresetEntry, list_presets, load_preset, preset_titles, sav
 from ..scenario import Scenario
 from ..viz.controls import BY_KEY, THEORY_LABELS, Control, ExplorerState
 from ..viz.plots import LEGEND, PlotData, uplot_kwargs
-from ..viz.scene import DisplayOptions, SceneData, build_patch_scene, build_static_scene, camber_readout
+from ..viz.scene import (
+    DisplayOptions,
+    SceneData,
+    build_patch_scene,
+    build_static_scene,
+    camber_readout,
+    round_off_to_zero,
+)
 from ..viz.viewplan import DRAG, REST, STEADY_KEYS, FrameCache, SweepCache, plan_view, plot_data
 from .data_panel import DataPanel
 from .equations_panel import EquationsPanel
@@ -111,12 +118,14 @@ class Request:
         return self.state.display
 
 
-def _fmt(v: float, unit: str = "", digits: int = 4) -> str:
+def _fmt(v: float, unit: str = "", digits: int = 4, ref: float = 0.0) -> str:
+    """``digits`` significant figures and the unit; |v| <= 1e-9 ``ref`` (round-off of a force
+    that vanishes, against Fz) and a negative zero are shown as 0."""
     if math.isnan(v):
         return "–"
     if not math.isfinite(v):
         return "∞" if v > 0 else "−∞"
-    s = f"{v + 0.0:.{digits}g}"  # + 0.0: a negative zero is shown as 0
+    s = f"{round_off_to_zero(v, ref):.{digits}g}"  # + 0.0: a negative zero is shown as 0
     return f"{s} {unit}".strip()
 
 
@@ -681,8 +690,10 @@ class ClientSession:
         if r is None:
             return "<div>solving…</div>"
         p = r.params
+        fz = float(p.Fz)
         key = [
-            ("Fx", _fmt(float(r.Fx), "N")), ("Fy", _fmt(float(r.Fy), "N")), ("Mz", _fmt(float(r.Mz), "N·m")),
+            ("Fx", _fmt(float(r.Fx), "N", ref=fz)), ("Fy", _fmt(float(r.Fy), "N", ref=fz)),
+            ("Mz", _fmt(float(r.Mz), "N·m", ref=fz * p.a)),
             ("Ft/μFz", _fmt(float(r.Ft_over_muFz), "", 3)),
             ("adhesion", f"{100 * float(r.adhesion_fraction):.1f} % of area"),
             ("trail tp", _trail(r)),

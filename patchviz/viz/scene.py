@@ -583,18 +583,21 @@ def _arrow(tail: Any, tip: Any, head: float, angle: float = _ARROW_ANGLE) -> np.
     for s in (1.0, -1.0):
         sa = s * sn
         b0, b1 = -(u0 * ca - u1 * sa), -(u0 * sa + u1 * ca)
-        segs.append([(p0, p1, p2), (p0 + head * b0, p1 + head * b1, p2 + head * 0.0)])
+        segs.append([(p0, p1, p2), (p0 + head * b0, p1 + head * b1, p2)])
     return np.array(segs)
+
+
+def round_off_to_zero(v: float, ref: float = 0.0) -> float:
+    """``v`` as a readout shows it: 0.0 where |v| <= 1e-9 ``ref`` (the round-off of a force or
+    moment that vanishes, against Fz or Fz·a) and for a negative zero."""
+    v = float(v)
+    return 0.0 if abs(v) <= 1e-9 * ref else v + 0.0
 
 
 def _fmt(v: float, unit: str, ref: float = 0.0) -> str:
     """4 significant figures (no decimals from 1000 up); |v| <= 1e-9 ref shown as 0."""
-    v = float(v)
-    if abs(v) <= 1e-9 * ref:
-        v = 0.0
+    v = round_off_to_zero(v, ref)
     s = f"{v:.0f}" if abs(v) >= 1000 else f"{v:.4g}"
-    if s in ("-0", "-0.0"):
-        s = "0"
     return f"{s} {unit}"
 
 
@@ -868,9 +871,10 @@ def wheel_frame(gamma: float, alpha: float) -> tuple[np.ndarray, np.ndarray, np.
 def _wheel_axes(gamma: float, alpha: float) -> tuple[tuple[float, float, float], ...]:
     """:func:`wheel_frame` as tuples of floats (the per-frame wheel, without small arrays)."""
     ca, sa, cg, sg = math.cos(alpha), math.sin(alpha), math.cos(gamma), math.sin(gamma)
-    r = (-sa, ca, 0.0)  # right of the heading; down is (0, 0, 1)
-    u = (sg * r[0] - cg * 0.0, sg * r[1] - cg * 0.0, sg * r[2] - cg * 1.0)
-    n = (cg * r[0] + sg * 0.0, cg * r[1] + sg * 0.0, cg * r[2] + sg * 1.0)
+    # u = sin γ r − cos γ down, n = cos γ r + sin γ down; r = (−sin α, cos α, 0) the right of
+    # the heading, down = (0, 0, 1)
+    u = (-sg * sa, sg * ca, -cg)
+    n = (-cg * sa, cg * ca, sg)
     return (ca, sa, 0.0), u, n
 
 
@@ -941,6 +945,13 @@ _WHEEL_RGB = np.array(colors.WHEEL, np.uint8)
 _WHEEL_AXIS_RGB = np.array(colors.WHEEL_AXIS, np.uint8)
 
 
+def _point_to_scene(v: Any) -> list[float]:
+    """One book point (x, y, z) as the scene's [x, −y, −z] (plain floats; :func:`book_to_scene`
+    for arrays)."""
+    x, y, z = v
+    return [x, -y, -z]
+
+
 def _wheel_geometry(
     Rr: float, a: float, gamma: float, alpha: float, gamma_shown: bool, chi_gamma: float | None
 ) -> tuple[dict[str, LinesItem], dict[str, LabelItem], dict[str, Any]]:
@@ -954,9 +965,8 @@ def _wheel_geometry(
     rim += centre
     rim *= _TO_SCENE
     k = 0.45 * R
-    ts = (1.0, -1.0, -1.0)  # book (x, y, z) -> scene (x, -y, -z)
-    back = [(centre[i] - k * n[i]) * ts[i] for i in range(3)]
-    front = [(centre[i] + k * n[i]) * ts[i] for i in range(3)]
+    back = _point_to_scene(centre[i] - k * n[i] for i in range(3))
+    front = _point_to_scene(centre[i] + k * n[i] for i in range(3))
     axis = np.array([[back, front]])
     lines = {
         "/patch/wheel/rim": LinesItem(_polyline_segments(rim, np.float32), _WHEEL_RGB, WHEEL_THICKNESS),
@@ -972,15 +982,15 @@ def _wheel_geometry(
     labels = {
         "/patch/labels/wheel": LabelItem(
             f"wheel (×{R / Rr:.2g}): {camber_text}α = {math.degrees(alpha):.3g}°",
-            [(top[i] + 0.1 * a * u[i]) * ts[i] for i in range(3)],
+            _point_to_scene(top[i] + 0.1 * a * u[i] for i in range(3)),
         )
     }
     info = {
         "wheel_gamma_shown": bool(gamma_shown),
         "wheel_gamma": float(gamma),
         "wheel_scale": float(R / Rr),
-        "wheel_normal": [n[i] * ts[i] for i in range(3)],
-        "wheel_centre": [centre[i] * ts[i] for i in range(3)],
+        "wheel_normal": _point_to_scene(n),
+        "wheel_centre": _point_to_scene(centre),
     }
     return lines, labels, info
 
@@ -1263,7 +1273,7 @@ def build_patch_scene(
             t_end = float(th[-1])
             head = 0.1 * a
             tang0, tang1 = sg * math.sin(t_end), -sg * math.cos(t_end)
-            tail = (end[0] - tang0 * head, end[1] - tang1 * head, end[2] - 0.0 * head)
+            tail = (end[0] - tang0 * head, end[1] - tang1 * head, end[2])
             barbs = _arrow(tail, end, head)[1:]
             segs = np.empty((nseg + 2, 2, 3), dtype=np.float32)
             segs[:nseg, 0] = arc[:-1]
