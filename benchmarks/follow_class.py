@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import tempfile
 import time
@@ -79,6 +80,27 @@ class Follower:
             return None
         g = c.gui(u)
         return classroom.readout_key(str(g.props.get("content", ""))) if g is not None else None
+
+    def state(self, since: float) -> str:
+        """What a late follower's tab shows and has received (for a failure message): its
+        banner, the frames since ``since`` (perf_counter), the age of its last frame, and the
+        decoding errors and rejected updates of its client."""
+        c = self.client
+        banner = next(
+            (str(g.props.get("content", "")) for g in c.gui_components()
+             if g.kind == "html" and ("Following" in str(g.props.get("content", ""))
+                                      or "Exploring" in str(g.props.get("content", "")))),
+            "",
+        )  # fmt: skip
+        words = " ".join(re.sub(r"<[^>]+>", " ", banner).split())[:60]
+        frames = sum(1 for fr in c.frames() if fr.t_recv >= since)
+        last = c.last_receive_time
+        age = f"{time.perf_counter() - last:.1f} s" if last is not None else "never"
+        return (
+            f"banner {words!r}, {frames} frames since the move, last frame {age} ago, "
+            f"{len(c.errors)} errors {c.errors[:2]!r}, {len(c.warnings)} warnings {c.warnings[:2]!r}, "
+            f"closed {c.closed}"
+        )
 
     def expect(self, target: tuple[str, str]) -> None:
         self.hit = None
@@ -142,8 +164,11 @@ def run_moves(
         end = time.monotonic() + 10.0
         while time.monotonic() < end and any(f.hit is None for f in followers):
             time.sleep(0.01)
-        late = [f.key() for f in followers if f.hit is None]
-        assert not late, f"{name}: {len(late)} followers never showed {target}: {late[:3]}"
+        late = [f for f in followers if f.hit is None]
+        assert not late, (
+            f"{name}: {len(late)} followers never showed {target}: {[f.key() for f in late[:3]]}; "
+            f"{'; '.join(f.state(t0) for f in late[:3])}"
+        )
         if timed:
             out[name] = [max(0.0, f.hit - t0) for f in followers if f.hit is not None]
         time.sleep(pause)

@@ -58,6 +58,7 @@ from .scenario import (
     load_scenario,
     read_scenario_dict,
     scenario_from_dict,
+    summary_of_file,
 )
 
 LESSON_SCHEMA_VERSION = 1
@@ -574,13 +575,17 @@ def list_lessons() -> list[tuple[str, str]]:
     folder = shipped_lesson_dir()
     for p in sorted(folder.glob("*.toml")) if folder.is_dir() else []:
         try:
-            d = read_scenario_dict(p, kind="lesson")
-            title = d.get("title") if isinstance(d.get("title"), str) else p.stem
-            chapter = d.get("chapter") if isinstance(d.get("chapter"), int) else 99
+            title, chapter = summary_of_file(p, _title_and_chapter, kind="lesson")
         except ValueError:
-            title, chapter = p.stem, 99
+            title, chapter = None, 99
+        title = title if title is not None else p.stem
         rows.append((chapter, p.stem, " ".join(str(title).split())[:MAX_TITLE]))
     return [(name, title) for _, name, title in sorted(rows)]
+
+
+def _title_and_chapter(d: dict[str, Any]) -> tuple[str | None, int]:
+    title = d.get("title") if isinstance(d.get("title"), str) else None
+    return title, d.get("chapter") if isinstance(d.get("chapter"), int) else 99
 
 
 __all__ = [

@@ -14,8 +14,9 @@ import re
 import threading
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-from .scenario import Scenario, dumps_scenario, load_scenario, read_scenario_dict
+from .scenario import Scenario, dumps_scenario, load_scenario, summary_of_file
 
 MAX_NAME = 64
 MAX_USER_PRESETS = 500
@@ -124,8 +125,7 @@ def preset_title(entry: PresetEntry) -> str:
     prefixed with "user: " for the user's own; the file's name when the file has no title or
     cannot be read (a listing never fails on one bad file)."""
     try:
-        meta = read_scenario_dict(entry.path).get("meta", {})
-        title = meta.get("title") if isinstance(meta, dict) else None
+        title = summary_of_file(entry.path, _meta_title)
     except ValueError:
         title = None
     text = " ".join(title.split()) if isinstance(title, str) else ""
@@ -134,6 +134,11 @@ def preset_title(entry: PresetEntry) -> str:
     if not text:
         return entry.label
     return f"user: {text}" if entry.user else text
+
+
+def _meta_title(d: dict[str, Any]) -> str | None:
+    meta = d.get("meta", {})
+    return meta.get("title") if isinstance(meta, dict) else None
 
 
 def preset_titles(extra_dirs: tuple[Path, ...] = ()) -> list[tuple[str, str]]:

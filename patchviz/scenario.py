@@ -86,7 +86,8 @@ import numbers
 import os
 import re
 import stat
-from collections.abc import Iterable, Mapping
+import threading
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -1296,6 +1297,34 @@ def read_scenario_dict(path: str | os.PathLike, kind: str = "scenario") -> dict[
     return parse_scenario_bytes(read_limited_bytes(p, f"{kind} file"), fmt, str(p))
 
 
+MAX_SUMMARIES = 1024  # file summaries kept by summary_of_file
+_SUMMARIES: dict[tuple, Any] = {}
+_SUMMARIES_LOCK = threading.Lock()
+
+
+def summary_of_file(path: str | os.PathLike, summarise: Callable[[dict[str, Any]], Any],
+                    kind: str = "scenario") -> Any:  # fmt: skip
+    """``summarise(read_scenario_dict(path, kind))`` (e.g. a preset's title), computed once per
+    process while the file keeps its size and modification time: the preset and lesson menus of
+    every tab that connects list the same files. ``summarise`` returns an immutable value; a
+    file that cannot be read raises ValueError as :func:`read_scenario_dict` does (not kept)."""
+    p = Path(path)
+    try:
+        st = p.stat()
+    except (OSError, ValueError):
+        return summarise(read_scenario_dict(p, kind))  # the read names the problem
+    key = (str(p), st.st_mtime_ns, st.st_size, st.st_ino, kind, summarise)
+    with _SUMMARIES_LOCK:
+        if key in _SUMMARIES:
+            return _SUMMARIES[key]
+    value = summarise(read_scenario_dict(p, kind))
+    with _SUMMARIES_LOCK:
+        if len(_SUMMARIES) >= MAX_SUMMARIES:
+            _SUMMARIES.clear()
+        _SUMMARIES[key] = value
+    return value
+
+
 def loads_scenario(data: bytes | str, fmt: str, name: str = "<scenario>") -> Scenario:
     """A validated scenario from TOML or JSON content (an upload, a string): at most 1 MB; every
     problem is a one-line ValueError starting with ``name``."""
@@ -1459,6 +1488,7 @@ __all__ = [
     "dumps_scenario",
     "dumps_toml",
     "read_scenario_dict",
+    "summary_of_file",
     "read_limited_bytes",
     "decode_limited_text",
     "parse_scenario_bytes",

@@ -109,6 +109,37 @@ def test_two_clients_are_independent(app):
         b.close()
 
 
+def test_tabs_that_open_on_the_start_scenario_share_its_first_frame(app):
+    """The first frame of every tab (and Reset) is solved, built and swept once per process;
+    a tab that moves on solves its own, and coming back by Reset takes the shared frame again."""
+    a, sa = connect(app)
+    b, sb = connect(app)
+    try:
+        settle(a, sa)
+        settle(b, sb)
+        assert sa.scenario is app.scenario and sb.scenario is app.scenario
+        assert sa.last_result is sb.last_result  # one solve for both tabs
+        assert readout(a) == readout(b)
+        plots_a = {k: h.data for k, h in sa._plots.items() if h.visible}
+        plots_b = {k: h.data for k, h in sb._plots.items() if h.visible}
+        assert plots_a.keys() == plots_b.keys() and plots_a
+        for k in plots_a:
+            assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(plots_a[k], plots_b[k])), k
+        a.set_gui_value(slider(a, "μ friction (-)").uuid, 0.6)
+        assert a.wait_for(lambda: sa.scenario.tyre.mu == pytest.approx(0.6), timeout=TIMEOUT)
+        settle(a, sa)
+        assert sa.last_result is not sb.last_result
+        assert float(sa.last_result.Fy) != float(sb.last_result.Fy)
+        a.click_button(a.gui_by_label("Reset").uuid)
+        assert a.wait_for(lambda: sa.scenario is app.scenario, timeout=TIMEOUT)
+        settle(a, sa)
+        assert sa.last_result is sb.last_result
+        assert readout(a) == readout(b)
+    finally:
+        a.close()
+        b.close()
+
+
 def test_disconnect_frees_the_session(app):
     c, session = connect(app)
     worker_thread = session.worker._thread

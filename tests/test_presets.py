@@ -365,3 +365,36 @@ def test_ascii_symbol_scan_catches_the_old_spellings():
     for good in ("σy = 0.1", "μFz", "χγ = 0.9", "ϕ = 3 1/m", "52.6 N·m", "3·10⁴ N", "a² ≤ b", "μ = ∞",
                  "Table 6.1", "Fig. 5.3", "much", "multiple", "etc.", "chief"):  # fmt: skip
         assert not ASCII_SYMBOLS.search(good), good
+
+
+def test_preset_titles_are_read_once_while_the_file_is_unchanged(tmp_path, monkeypatch):
+    """Every tab that connects lists the presets: a file is parsed once per process until it
+    changes (size or modification time), and a changed file shows its new title."""
+    import os
+
+    from patchviz import scenario as scenario_module
+    from patchviz.presets import PresetEntry, preset_title
+
+    path = tmp_path / "mine.toml"
+    path.write_text('[meta]\ntitle = "First title"\n')
+    entry = PresetEntry("user: mine", path, user=True)
+    reads = []
+    real = scenario_module.read_scenario_dict
+
+    def counted(p, kind="scenario"):
+        reads.append(p)
+        return real(p, kind)
+
+    monkeypatch.setattr(scenario_module, "read_scenario_dict", counted)
+    assert preset_title(entry) == "user: First title"
+    assert preset_title(entry) == "user: First title"
+    assert len(reads) == 1
+    path.write_text('[meta]\ntitle = "A second, longer title"\n')
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    assert preset_title(entry) == "user: A second, longer title"
+    assert len(reads) == 2
+    path.write_text("not toml [")
+    assert preset_title(entry) == "user: mine"  # a broken file is listed under its name
+    path.unlink()
+    assert preset_title(entry) == "user: mine"

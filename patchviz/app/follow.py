@@ -479,8 +479,11 @@ class FollowHub:
             for panel in due:
                 try:
                     panel.apply(lead, serial)
-                except Exception:  # a tab that is closing
-                    log.debug("lead not applied", exc_info=True)
+                except Exception:
+                    if panel.session.closed:  # a tab that is closing
+                        log.debug("lead not applied", exc_info=True)
+                    else:  # the tab keeps its last state until the next lead: say why
+                        log.exception("lead not applied to client %s", panel.session.client.client_id)
 
     # -------------------------------------------------------------- relay link
     def _send(self, line: str) -> None:

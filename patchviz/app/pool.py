@@ -225,8 +225,15 @@ class ServerPool:
     @staticmethod
     def _drain(p: subprocess.Popen) -> None:
         assert p.stdout is not None
+        in_traceback = False
         for line in p.stdout:  # keep the pipe flowing; show the children's warnings and errors
-            if "Traceback" in line or "rror" in line:
+            if line.startswith("Traceback"):
+                in_traceback = True  # the whole traceback, up to its exception line
+            elif in_traceback and not line[:1].isspace():
+                in_traceback = False
+                print(f"patchviz[{p.pid}]: {line.rstrip()}", file=sys.stderr, flush=True)
+                continue
+            if in_traceback or "rror" in line:
                 print(f"patchviz[{p.pid}]: {line.rstrip()}", file=sys.stderr, flush=True)
 
     def pick(self) -> int | None:

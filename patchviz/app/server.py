@@ -34,6 +34,8 @@ import viser
 import viser._messages as vmsg
 
 from ..scenario import MAX_FILE_BYTES, Scenario, default_scenario
+from ..viz.viewplan import FrameCache, SweepCache
+from . import viser_patches
 from .follow import (
     CODE_PARAM,
     LEAD_PARAM,
@@ -353,11 +355,17 @@ class ExplorerServer:
         # (inputs in, frames out) in between instead of every 5 ms, the default
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         self.warm_up_seconds = warm_up(self.scenario)
+        # the first frame of every tab (and of Reset): solved, built and swept once per process
+        # for all the tabs that show the start scenario (see patchviz.app.session)
+        self.start_frames = FrameCache()
+        self.start_sweeps = SweepCache()
         self.preset_dirs = tuple(Path(p) for p in preset_dirs)
         self.gate = gate if gate is not None else RenderGate()
         self.data = data  # a real tyre for every tab's Data tab (patchviz serve --data)
         self.presenter = bool(presenter)  # every tab starts in the presenter mode (--presenter)
         self.access = access if access is not None else ClassAccess()
+        # viser's fast paths and its thread-safe message wake-up, before its first buffer exists
+        viser_patches.install()
         with _serve_hooks(shared_port, self.access):
             self.server = viser.ViserServer(host=host, port=port, label="patchviz", verbose=False)
         if shared_port and self.port != port:  # viser moved on to the next free port
@@ -418,7 +426,8 @@ class ExplorerServer:
         if self.follow is not None:
             lecturer = self.access.is_lecturer(connection_cookies(self.server, client.client_id))
             try:
-                panel = FollowPanel(session, self.follow, lead=lecturer)
+                with client.atomic():
+                    panel = FollowPanel(session, self.follow, lead=lecturer)
             except Exception:
                 log.exception("could not add the follow panel of client %s", client.client_id)
         with self._lock:

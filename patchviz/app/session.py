@@ -20,6 +20,11 @@ panel's play thread moves the timeline, an export runs on its own thread):
 - the scene writer, the sweep cache, the plot handles' last signatures and the "last sent"
   keys: the render worker's alone (only :meth:`ClientSession._render` touches them);
 - the render gate: the server's, injected into the worker (``app.gate``);
+- the start frames (``app.start_frames``, ``app.start_sweeps``): while a tab shows the server's
+  start scenario (the object every tab opens with, and Reset), its frame and plot sweeps come
+  from the server's caches, so a dozen tabs that connect together solve, build and sweep their
+  first frame once; a :class:`~patchviz.viz.viewplan.FrameCache` is thread-safe, and the
+  renders of the start state take turns at the gate;
 - the widgets: :class:`~patchviz.app.gui.ControlWidgets` (set under ``lock`` or in syncing
   mode; viser serialises the messages).
 """
@@ -62,6 +67,7 @@ from .framing import CameraFramer
 from .gui import ControlWidgets
 from .lessons_panel import LessonPanel
 from .transient_panel import TransientPanel, TransientRequest
+from .viser_patches import set_prop_fast
 from .worker import BUSY_WAITING, LatestValueWorker, gate_released
 
 if TYPE_CHECKING:
@@ -233,9 +239,12 @@ class ClientSession:
         self.last_result: Any = None
         self.last_run: Any = None
         self.last_rendered_serial = -1
-        self._build_gui()
-        self.framer = CameraFramer(client, VIEW_PX)
-        self._set_camera()
+        # the whole GUI in one message window: queued one by one, each of its ~200 messages
+        # would wake viser's event loop (a socket write and a window of its own)
+        with client.atomic():
+            self._build_gui()
+            self.framer = CameraFramer(client, VIEW_PX)
+            self._set_camera()
         self.worker = LatestValueWorker(
             self._render, name=f"patchviz-client-{client.client_id}", gate=getattr(app, "gate", None)
         )
@@ -514,9 +523,13 @@ class ClientSession:
         load = self.worker.load  # other clients waiting to render: frames get cheaper while they queue
         if coarse:
             scn = _coarse(scn, BUSY_GRID if load >= BUSY_WAITING else COARSE_GRID)
+        frames, sweeps = self.frames, self.cache
+        if frames is None and req.scenario is getattr(self.app, "scenario", None):
+            frames = getattr(self.app, "start_frames", None)
+            sweeps = getattr(self.app, "start_sweeps", None) or sweeps
         try:
-            if self.frames is not None:
-                result, scene = self.frames.get(
+            if frames is not None:
+                result, scene = frames.get(
                     req.scenario, scn.solve.grid, req.display, lambda: _frame(scn, req.display)
                 )
             else:
@@ -527,7 +540,7 @@ class ClientSession:
         now = time.monotonic()
         plots = None
         if (not coarse) or (now - self._last_plot_time >= PLOT_INTERVAL * (1 + load)):
-            plots = self._plot_data(req.scenario, result, coarse)
+            plots = self._plot_data(req.scenario, result, coarse, cache=sweeps)
         self._write_frame(scn, req.display, scene, result, plots, now)
         self.framer.apply(req.serial, scene, scn.tyre, req.display)
         if not coarse:  # a real tyre beside the brush tyre (the Data tab), at rest only
@@ -538,12 +551,13 @@ class ClientSession:
 
     def _plot_data(self, scn: Scenario, result: Any, coarse: bool, run: Any = None,
                    s_bar: float | None = None, time_axis: str | None = None,
-                   ) -> dict[str, PlotData]:  # fmt: skip
-        """The view plan's plots (:mod:`patchviz.viz.viewplan`) from the session's sweep cache;
-        the exact theory's sweeps give the render gate back while they run."""
+                   cache: SweepCache | None = None) -> dict[str, PlotData]:  # fmt: skip
+        """The view plan's plots (:mod:`patchviz.viz.viewplan`) from the session's sweep cache
+        (or ``cache``); the exact theory's sweeps give the render gate back while they run."""
         plan = plan_view(scn, result, run=run, s_bar=s_bar, time_axis=time_axis)
         notes: list[str] = []
-        out = plot_data(plan, DRAG if coarse else REST, self.cache, notes, around_sweeps=gate_released)
+        cache = cache if cache is not None else self.cache
+        out = plot_data(plan, DRAG if coarse else REST, cache, notes, around_sweeps=gate_released)
         for n in notes:
             log.info("%s", n)
         return out
@@ -769,21 +783,3 @@ def write_uplot(handle: Any, pd: PlotData, sigs: dict[str, Any], key: str, highl
     sigs[key] = (sig, scales)
     if not handle.visible:
         handle.visible = True
-
-
-def set_prop_fast(handle: Any, name: str, value: Any) -> None:
-    """``handle.<name> = value`` for a value already in its wire form (a tuple of float64 arrays
-    that nobody mutates afterwards, plain dicts): stored and queued as viser does, without
-    viser's per-element type casting (which costs about 0.2 ms per array). Falls back to the
-    plain assignment when the handle does not look as expected."""
-    impl = getattr(handle, "_impl", None)
-    queue = getattr(handle, "_queue_update", None)
-    props = getattr(impl, "props", None)
-    if impl is None or queue is None or getattr(impl, "removed", True) or not hasattr(props, name):
-        setattr(handle, name, value)
-        return
-    setattr(props, name, value)
-    queue(name, value)
-    hook = getattr(handle, "_on_prop_assigned", None)
-    if hook is not None:
-        hook(name)
