@@ -467,6 +467,28 @@ def run_classroom(
     return res
 
 
+def join_cost(port: int, pid: int | list[int], n: int, expected: Expected) -> float:
+    """The server's CPU seconds per tab when ``n`` tabs connect at once to an idle server,
+    from the first connect to the last tab's first readout (the tabs close afterwards): the
+    cost of a join, which the machine's other load barely disturbs, unlike the latencies."""
+    tabs = [Student(1000 + i, expected) for i in range(n)]
+    time.sleep(0.5)
+    c0 = proc_sample(pid)["cpu"]
+    threads = [threading.Thread(target=st.connect, args=(port,)) for st in tabs]
+    try:
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        c1 = proc_sample(pid)["cpu"]
+    finally:
+        for st in tabs:
+            if st.client is not None:
+                st.client.close()
+    time.sleep(1.0)  # the sessions close (and the server releases their memory)
+    return (c1 - c0) / n
+
+
 def run_join_storm(
     port: int, pid: int | list[int], draggers: int, joiners: int, duration: float, rate: float
 ) -> dict[str, Any]:
@@ -479,6 +501,7 @@ def run_join_storm(
     students = [Student(i, expected) for i in range(draggers)]
     late = [Student(draggers + i, expected) for i in range(joiners)]
     res: dict[str, Any] = {"draggers": draggers, "joiners": joiners, "duration": duration, "rate": rate}
+    res["join_cpu"] = join_cost(port, pid, joiners, expected)
     try:
         for st in students:
             st.connect(port)
@@ -708,6 +731,8 @@ def main(argv: list[str] | None = None) -> int:
                       f"max {p['max'] * scale:8.1f} {unit}")  # fmt: skip
             print(f"  storm {storm['storm_seconds']:.2f} s; final states {storm['verdicts']}; "
                   f"foreign readouts {storm['foreign']}")  # fmt: skip
+            print(f"  server CPU per tab of {args.join_storm} joining an idle server at once: "
+                  f"{storm['join_cpu'] * 1e3:.0f} ms (until its first readout)")  # fmt: skip
             return 0
         try:
             res = run_classroom(server.port, server.pid, args.clients, args.duration, args.rate)

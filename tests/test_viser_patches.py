@@ -83,6 +83,48 @@ def test_a_message_event_set_from_another_thread_is_set_on_its_loop(monkeypatch)
     ev2 = LoopSafeEvent(loop)
     ev2.set()  # a closed loop: nothing to wake, no error
     assert not ev2.is_set() and not ev2._pending
+    ev3 = LoopSafeEvent(loop, handover=False)  # for a caller that wakes the loop itself
+    ev3.set()
+    assert not ev3.is_set() and not ev3._pending
+
+
+def test_a_message_queued_from_a_worker_thread_reaches_the_client():
+    """With the patched buffers, messages queued from other threads (inside and outside an
+    atomic block) still reach a client at once."""
+    import threading
+    import time
+
+    from support.viser_client import ViserTestClient
+
+    assert share_prop_hints()
+    from patchviz.app.viser_patches import install
+
+    assert install()
+    server = viser.ViserServer(port=0, verbose=False)
+    handles: dict = {}
+    server.on_client_connect(lambda client: handles.setdefault("md", client.gui.add_markdown("start")))
+    c = ViserTestClient(server.get_port(), timeout=30)
+    try:
+        assert c.wait_for(lambda: "md" in handles and c.markdown_texts(), timeout=30)
+        client = next(iter(server.get_clients().values()))
+        for i, atomic in enumerate((False, True, False, True)):
+
+            def write(i=i, atomic=atomic):
+                if atomic:
+                    with client.atomic():
+                        handles["md"].content = f"text {i}"
+                else:
+                    handles["md"].content = f"text {i}"
+
+            t0 = time.perf_counter()
+            th = threading.Thread(target=write)
+            th.start()
+            th.join()
+            assert c.wait_for(lambda i=i: f"text {i}" in c.markdown_texts(), timeout=5)
+            assert time.perf_counter() - t0 < 2.0
+    finally:
+        c.close()
+        server.stop()
 
 
 def test_the_explorer_server_gives_each_client_buffer_the_loop_safe_event(tmp_path, monkeypatch):
@@ -99,6 +141,7 @@ def test_the_explorer_server_gives_each_client_buffer_the_loop_safe_event(tmp_pa
         (session,) = app.sessions.values()
         buffer = session.client._websock_connection.get_message_buffer()
         assert isinstance(buffer.message_event, LoopSafeEvent)
+        assert not buffer.message_event._handover_on  # viser 1.1.1 wakes its loop itself
         assert session.worker.wait_idle(30)
     finally:
         c.close()

@@ -26,17 +26,19 @@ import viser
 from ..viz.controls import Control, ExplorerState, all_controls, shown
 
 
-def add_widget(gui: Any, c: Control, value: Any = None) -> Any:
-    """One viser widget for ``c`` (its label, range, step and options from the table)."""
+def add_widget(gui: Any, c: Control, value: Any = None, visible: bool = True, disabled: bool = False) -> Any:
+    """One viser widget for ``c`` (its label, range, step and options from the table), created
+    with its visibility and disabled state (no update message right after)."""
     v = c.initial if value is None else value
+    kw = {"visible": bool(visible), "disabled": bool(disabled)}
     if c.kind == "slider":
-        return gui.add_slider(c.label, c.min, c.max, c.step, c.clamp(v))
+        return gui.add_slider(c.label, c.min, c.max, c.step, c.clamp(v), **kw)
     if c.kind == "number":
-        return gui.add_number(c.label, c.clamp(v), min=c.min, max=c.max, step=c.step)
+        return gui.add_number(c.label, c.clamp(v), min=c.min, max=c.max, step=c.step, **kw)
     if c.kind == "checkbox":
-        return gui.add_checkbox(c.label, bool(v))
+        return gui.add_checkbox(c.label, bool(v), **kw)
     if c.kind == "dropdown":
-        return gui.add_dropdown(c.label, c.options, initial_value=v if v in c.options else c.options[0])
+        return gui.add_dropdown(c.label, c.options, initial_value=v if v in c.options else c.options[0], **kw)
     raise ValueError(
         f"control {c.key!r}: kind {c.kind!r} is not known; valid: slider, number, checkbox, dropdown"
     )
@@ -76,7 +78,8 @@ class ControlWidgets:
                     ctx = self.gui.add_folder(c.folder) if c.folder else contextlib.nullcontext()
                     ctx.__enter__()
                     current = c.folder
-                handle = add_widget(self.gui, c, c.get(state))
+                dis = bool(c.disabled(state)) if c.disabled is not None else False
+                handle = add_widget(self.gui, c, c.get(state), visible=shown(c, state), disabled=dis)
                 handle.on_update(self._callback(c))
                 self.h[c.key] = handle
                 with self._seen_lock:  # the value it was built with is taken into account

@@ -232,6 +232,18 @@ class InputGuard:
         self._orig_part(client_id, message)
 
 
+def settle_heap() -> None:
+    """Once a server process has started (modules imported, kernels compiled, the warm-up
+    run): collect, then move every object still alive into the interpreter's permanent
+    generation (``gc.freeze``). The start-up heap (numpy, scipy, numba, viser and the warm
+    caches) is then never scanned again, so a full collection while a class connects costs the
+    tabs' objects only: measured in a join storm, full collections of 27-137 ms each, which
+    stalled every tab's frames, before. Only for a process that serves (``patchviz serve``): an
+    object frozen here that later becomes cyclic garbage is not freed."""
+    gc.collect()
+    gc.freeze()
+
+
 def release_memory() -> None:
     """Collect reference cycles and hand freed heap pages back to the system (glibc's
     ``malloc_trim``), so that the server's memory falls again after a class has left."""
@@ -512,6 +524,7 @@ def serve(
         access=access,
         relay=relay,
     )
+    settle_heap()
     warning = exposure_warning(host)
     print(address_line(host, app.port), flush=True)
     if print_class and access is not None:

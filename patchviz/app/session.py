@@ -67,7 +67,7 @@ from .framing import CameraFramer
 from .gui import ControlWidgets
 from .lessons_panel import LessonPanel
 from .transient_panel import TransientPanel, TransientRequest
-from .viser_patches import set_prop_fast
+from .viser_patches import set_prop_fast, set_props_fast
 from .worker import BUSY_WAITING, LatestValueWorker, gate_released
 
 if TYPE_CHECKING:
@@ -768,18 +768,20 @@ def write_uplot(handle: Any, pd: PlotData, sigs: dict[str, Any], key: str, highl
         series[1]["label"] = f"{series[1]['label']} (current)"
     sig = (tuple(x.get("label") for x in series), tuple(a.get("label") for a in kw["axes"]), kw["title"])
     last = sigs.get(key)
+    updates: dict[str, Any] = {}  # sent as one message
     if last is None or last[0] != sig:  # plain dicts, str and ints: already the wire form
-        set_prop_fast(handle, "series", tuple(series))
-        set_prop_fast(handle, "axes", tuple(kw["axes"]))
+        updates["series"] = tuple(series)
+        updates["axes"] = tuple(kw["axes"])
         if handle.title != kw["title"]:
-            set_prop_fast(handle, "title", kw["title"])
+            updates["title"] = kw["title"]
         padding = tuple(kw["padding"])
         if handle.padding != padding:
-            set_prop_fast(handle, "padding", padding)
-    set_prop_fast(handle, "data", tuple(np.asarray(a, dtype=np.float64) for a in kw["data"]))
+            updates["padding"] = padding
+    updates["data"] = tuple(np.asarray(a, dtype=np.float64) for a in kw["data"])
     scales = repr(kw["scales"])
     if last is None or last[1] != scales:
-        set_prop_fast(handle, "scales", kw["scales"])
-    sigs[key] = (sig, scales)
+        updates["scales"] = kw["scales"]
     if not handle.visible:
-        handle.visible = True
+        updates["visible"] = True
+    set_props_fast(handle, updates)
+    sigs[key] = (sig, scales)

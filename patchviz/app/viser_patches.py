@@ -1,7 +1,8 @@
 """Around viser 1.1.1: fast paths that change nothing on the wire, and one thread-safety fix.
 
-* :func:`set_prop_fast`: a property already in its wire form is stored and queued as viser
-  does, without viser's per-element casting.
+* :func:`set_prop_fast`, :func:`set_props_fast`: properties already in their wire form are
+  stored and queued as viser does, without viser's per-element casting (several properties
+  of one handle as one update message).
 * :func:`share_prop_hints`: viser looks up the type hints of a handle's properties once per
   handle (``typing.get_type_hints`` of the handle's props class, about 0.1 ms each); a tab's
   GUI and first scene create some 300 handles of a few dozen classes. The hints depend on the
@@ -13,9 +14,9 @@
   the walk meets the append and raises ``RuntimeError: deque mutated during iteration`` in
   the queuing thread. Seen in the explorer: a tab whose GUI was half built, and a following
   tab that missed its lecturer's move, because the queuing call raised. The fix gives each
-  buffer an event whose ``set()`` from another thread is handed to the event loop
-  (``call_soon_threadsafe``, at most one pending hand-over at a time), which is what viser
-  does right after anyway.
+  buffer an event whose ``set()`` from another thread does not touch the waiters: viser wakes
+  the loop right after with ``call_soon_threadsafe`` anyway (checked in its source when the
+  patch is installed; where that cannot be verified, the set is handed to the loop instead).
 
 :func:`install` applies the patches (the explorer server calls it before it starts viser);
 each leaves viser as it is when its internals are not as expected.
@@ -53,6 +54,31 @@ def set_prop_fast(handle: Any, name: str, value: Any) -> None:
         hook(name)
 
 
+def set_props_fast(handle: Any, props: dict[str, Any]) -> None:
+    """:func:`set_prop_fast` for several properties of one handle, sent as one update message
+    (viser's ``GuiUpdateMessage`` carries a mapping of properties); falls back to one
+    assignment each when the handle does not look as expected."""
+    impl = getattr(handle, "_impl", None)
+    current = getattr(impl, "props", None)
+    sock = getattr(getattr(impl, "gui_api", None), "_websock_interface", None)
+    queue = getattr(sock, "queue_message", None)
+    uuid = getattr(impl, "uuid", None)
+    if (impl is None or queue is None or uuid is None or getattr(impl, "removed", True)
+            or not all(hasattr(current, k) for k in props)):  # fmt: skip
+        for k, v in props.items():
+            set_prop_fast(handle, k, v)
+        return
+    from viser._messages import GuiUpdateMessage
+
+    for k, v in props.items():
+        setattr(current, k, v)
+    queue(GuiUpdateMessage(uuid, dict(props)))
+    hook = getattr(handle, "_on_prop_assigned", None)
+    if hook is not None:
+        for k in props:
+            hook(k)
+
+
 def _class_hints(self: Any) -> dict[str, Any]:
     cls = type(self._impl.props)
     hints = _HINTS.get(cls)
@@ -85,13 +111,18 @@ def share_prop_hints() -> bool:
 
 
 class LoopSafeEvent(asyncio.Event):
-    """An ``asyncio.Event`` of the event loop ``loop`` that may be set from any thread: on the
-    loop's thread ``set()`` is asyncio's; from another thread it is scheduled on the loop
-    (one hand-over pending at a time; nothing when the loop is closed)."""
+    """An ``asyncio.Event`` of the event loop ``loop`` that may be set from any thread. On the
+    loop's thread ``set()`` is asyncio's. From another thread: with ``handover`` it is
+    scheduled on the loop (one hand-over pending at a time; nothing when the loop is closed);
+    without, it does nothing, for a caller that wakes the loop itself right after (viser's
+    message buffer does: ``call_soon_threadsafe(message_event.set)``, or the same at the end
+    of an atomic block), so that a message queued inside ``client.atomic()`` costs no wake-up
+    of the loop."""
 
-    def __init__(self, loop: asyncio.AbstractEventLoop) -> None:
+    def __init__(self, loop: asyncio.AbstractEventLoop, handover: bool = True) -> None:
         super().__init__()
         self._owner = loop
+        self._handover_on = bool(handover)
         self._handover = threading.Lock()
         self._pending = False
 
@@ -102,6 +133,8 @@ class LoopSafeEvent(asyncio.Event):
             running = None
         if running is self._owner:
             super().set()
+            return
+        if not self._handover_on:
             return
         with self._handover:
             if self._pending:
@@ -117,6 +150,20 @@ class LoopSafeEvent(asyncio.Event):
         with self._handover:
             self._pending = False
         super().set()
+
+
+def _wakes_the_loop_itself(cls: Any) -> bool:
+    """True when the buffer's ``push`` and ``atomic_end`` wake the loop with
+    ``call_soon_threadsafe(self.message_event.set)`` themselves (viser 1.1.1), so that a set
+    from another thread may be dropped; False when that cannot be verified."""
+    import inspect
+
+    try:
+        push, end = inspect.getsource(cls.push), inspect.getsource(cls.atomic_end)
+    except (OSError, TypeError):
+        return False
+    wake = "call_soon_threadsafe(self.message_event.set)"
+    return wake in push and wake in end
 
 
 def safe_message_events() -> bool:
@@ -135,12 +182,13 @@ def safe_message_events() -> bool:
     if cls is None or "message_event" not in fields or "event_loop" not in fields:
         return False
     init = cls.__init__
+    handover = not _wakes_the_loop_itself(cls)
 
     @functools.wraps(init)
     def init_with_safe_event(self: Any, *args: Any, **kwargs: Any) -> None:
         init(self, *args, **kwargs)
         if type(self.message_event) is asyncio.Event and self.event_loop is not None:
-            self.message_event = LoopSafeEvent(self.event_loop)
+            self.message_event = LoopSafeEvent(self.event_loop, handover=handover)
 
     cls.__init__ = init_with_safe_event
     _events_installed = True
