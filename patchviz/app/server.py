@@ -237,8 +237,8 @@ def settle_heap() -> None:
     run): collect, then move every object still alive into the interpreter's permanent
     generation (``gc.freeze``). The start-up heap (numpy, scipy, numba, viser and the warm
     caches) is then never scanned again, so a full collection while a class connects costs the
-    tabs' objects only: measured in a join storm, full collections of 27-137 ms each, which
-    stalled every tab's frames, before. Only for a process that serves (``patchviz serve``): an
+    tabs' objects only (measured in a join storm: full collections of 100-370 ms, which stall
+    every tab's frames, before; at most 68 ms after). Only for a process that serves (``patchviz serve``): an
     object frozen here that later becomes cyclic garbage is not freed."""
     gc.collect()
     gc.freeze()
