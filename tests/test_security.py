@@ -170,9 +170,12 @@ def test_serve_prints_the_url_and_warns_when_exposed(monkeypatch, capsys, host, 
     def interrupt(_):
         raise KeyboardInterrupt
 
+    settled = []
     monkeypatch.setattr(server_module, "ExplorerServer", FakeApp)
     monkeypatch.setattr(server_module.time, "sleep", interrupt)
+    monkeypatch.setattr(server_module, "settle_heap", lambda: settled.append(True))
     assert server_module.serve(None, host=host, port=8123) == 0
+    assert settled == [True]  # a serving process freezes its start-up heap (not this test's)
     out, err = capsys.readouterr()
     assert ":8123" in out
     assert ("warning" in err) is warned

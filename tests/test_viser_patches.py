@@ -146,3 +146,16 @@ def test_the_explorer_server_gives_each_client_buffer_the_loop_safe_event(tmp_pa
     finally:
         c.close()
         app.stop()
+
+
+def test_settling_the_heap_freezes_what_is_alive(monkeypatch):
+    """settle_heap collects, then freezes (gc.freeze) what is still alive."""
+    import gc
+
+    from patchviz.app import server as server_module
+
+    calls: list[str] = []
+    monkeypatch.setattr(gc, "collect", lambda *a: calls.append("collect") or 0)
+    monkeypatch.setattr(gc, "freeze", lambda: calls.append("freeze"))
+    server_module.settle_heap()
+    assert calls == ["collect", "freeze"]
