@@ -53,6 +53,66 @@ def test_without_release_renders_take_turns() -> None:
     assert b["at"] >= a["end"]
 
 
+def test_a_background_turn_goes_after_the_waiting_renders_but_not_much_later() -> None:
+    """A tab's GUI build takes the gate after the renders that wait (so the tabs drawing keep
+    their pace), at once when the gate is free, and within LOW_WAIT_MAX of asking when renders
+    keep coming."""
+    from patchviz.app import worker as worker_module
+
+    gate = RenderGate(1)
+    with gate.background():  # a free gate: at once
+        assert gate.waiting == 0
+    order: list[str] = []
+    gate.acquire()
+
+    def build() -> None:
+        with gate.background():
+            order.append("build")
+
+    def render(i: int) -> None:
+        gate.acquire()
+        order.append(f"render {i}")
+        gate.release()
+
+    tb = threading.Thread(target=build)
+    tb.start()
+    while not gate._low:
+        time.sleep(0.005)
+    threads = []
+    for i in range(2):
+        t = threading.Thread(target=render, args=(i,))
+        t.start()
+        threads.append(t)
+        while gate.waiting < i + 1:
+            time.sleep(0.005)
+    gate.release()
+    for t in [tb, *threads]:
+        t.join(5.0)
+    assert order == ["render 0", "render 1", "build"]  # the renders that waited go first
+
+    # renders that keep coming: the build still gets its turn within LOW_WAIT_MAX
+    stop = threading.Event()
+    got: list[float] = []
+
+    def busy() -> None:
+        while not stop.is_set():
+            gate.acquire()
+            time.sleep(0.002)
+            gate.release()
+
+    workers = [threading.Thread(target=busy) for _ in range(3)]
+    for t in workers:
+        t.start()
+    time.sleep(0.05)
+    t0 = time.monotonic()
+    with gate.background():
+        got.append(time.monotonic() - t0)
+    stop.set()
+    for t in workers:
+        t.join(5.0)
+    assert got and got[0] < worker_module.LOW_WAIT_MAX + 0.5
+
+
 def test_gate_is_first_come_first_served_and_validated() -> None:
     gate = RenderGate(1)
     order: list[int] = []

@@ -427,7 +427,10 @@ class ExplorerServer:
             # otherwise each take the interpreter in turn with the tabs already drawing, whose
             # frames then wait for all of them (a "join storm"); built one after the other, a
             # drawing tab shares the interpreter with one builder only
-            with self._build_lock:
+            # and it takes its turn at the render gate after the renders waiting now: the tabs
+            # already drawing keep their pace (a build would otherwise share the interpreter
+            # with their renders, each at half speed)
+            with self._build_lock, self.gate.background():
                 session = ClientSession(self, client, self.scenario)
         except Exception:
             with self._lock:

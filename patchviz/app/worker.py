@@ -29,8 +29,13 @@ log = logging.getLogger(__name__)
 RENDER_SLOTS = 1  # renders at a time in one process (they hold the GIL)
 
 
+LOW_WAIT_MAX = 0.25  # s a background turn (a tab's GUI build) waits at most behind renders
+
+
 class RenderGate:
-    """A first-come-first-served gate of ``slots`` concurrent renders (a fair semaphore)."""
+    """A first-come-first-served gate of ``slots`` concurrent renders (a fair semaphore), with
+    background turns (:meth:`background`: a new tab's GUI build) that go after the waiting
+    renders, but not later than :data:`LOW_WAIT_MAX` after they asked."""
 
     def __init__(self, slots: int = RENDER_SLOTS):
         if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
@@ -39,10 +44,12 @@ class RenderGate:
         self._lock = threading.Lock()
         self._busy = 0
         self._queue: list[threading.Event] = []
+        self._low: list[tuple[float, threading.Event]] = []  # (when it asked, its event)
         self.waiting_peak = 0
 
     @property
     def waiting(self) -> int:
+        """Renders waiting for a slot (background turns not counted)."""
         with self._lock:
             return len(self._queue)
 
@@ -50,7 +57,7 @@ class RenderGate:
         """Wait for a slot; ``first`` queues at the head (a render resuming after
         :func:`gate_released`, so that giving the gate back costs it no extra turn)."""
         with self._lock:
-            if self._busy < self.slots and not self._queue:
+            if self._busy < self.slots and not self._queue and not self._low:
                 self._busy += 1
                 return
             ev = threading.Event()
@@ -63,10 +70,32 @@ class RenderGate:
 
     def release(self) -> None:
         with self._lock:
-            if self._queue:
+            if self._low and (not self._queue or time.monotonic() - self._low[0][0] > LOW_WAIT_MAX):
+                self._low.pop(0)[1].set()
+            elif self._queue:
                 self._queue.pop(0).set()
             else:
                 self._busy -= 1
+
+    @contextlib.contextmanager
+    def background(self) -> Iterator[None]:
+        """A slot for work that holds the interpreter like a render but is not a frame (a new
+        tab's GUI build): taken after the renders waiting now, so that the tabs already
+        drawing keep their pace while tabs connect (their renders and the build would otherwise
+        share the interpreter, each at half speed)."""
+        with self._lock:
+            if self._busy < self.slots and not self._queue and not self._low:
+                self._busy += 1
+                ev = None
+            else:
+                ev = threading.Event()
+                self._low.append((time.monotonic(), ev))
+        if ev is not None:
+            ev.wait()  # release() hands its slot over
+        try:
+            yield
+        finally:
+            self.release()
 
     def __enter__(self) -> RenderGate:
         self.acquire()
