@@ -441,8 +441,7 @@ class ExplorerServer:
         if self.follow is not None:
             lecturer = self.access.is_lecturer(connection_cookies(self.server, client.client_id))
             try:
-                with client.atomic():
-                    panel = FollowPanel(session, self.follow, lead=lecturer)
+                panel = FollowPanel(session, self.follow, lead=lecturer)
             except Exception:
                 log.exception("could not add the follow panel of client %s", client.client_id)
         with self._lock:

@@ -239,12 +239,11 @@ class ClientSession:
         self.last_result: Any = None
         self.last_run: Any = None
         self.last_rendered_serial = -1
-        # the whole GUI in one message window: queued one by one, each of its ~200 messages
-        # would wake viser's event loop (a socket write and a window of its own)
-        with client.atomic():
-            self._build_gui()
-            self.framer = CameraFramer(client, VIEW_PX)
-            self._set_camera()
+        # not inside client.atomic(): the browser would get the whole GUI and the first frame
+        # in one window, and headless Chromium then took 4-5 s longer to show the page
+        self._build_gui()
+        self.framer = CameraFramer(client, VIEW_PX)
+        self._set_camera()
         self.worker = LatestValueWorker(
             self._render, name=f"patchviz-client-{client.client_id}", gate=getattr(app, "gate", None)
         )
