@@ -44,6 +44,11 @@ def add_widget(gui: Any, c: Control, value: Any = None, visible: bool = True, di
     )
 
 
+def _disabled(c: Control, state: ExplorerState) -> bool:
+    """Whether the widget of ``c`` is disabled in ``state`` (never, without a rule)."""
+    return bool(c.disabled(state)) if c.disabled is not None else False
+
+
 class ControlWidgets:
     """The widgets of the table's controls for one client."""
 
@@ -78,8 +83,9 @@ class ControlWidgets:
                     ctx = self.gui.add_folder(c.folder) if c.folder else contextlib.nullcontext()
                     ctx.__enter__()
                     current = c.folder
-                dis = bool(c.disabled(state)) if c.disabled is not None else False
-                handle = add_widget(self.gui, c, c.get(state), visible=shown(c, state), disabled=dis)
+                handle = add_widget(
+                    self.gui, c, c.get(state), visible=shown(c, state), disabled=_disabled(c, state)
+                )
                 handle.on_update(self._callback(c))
                 self.h[c.key] = handle
                 with self._seen_lock:  # the value it was built with is taken into account
@@ -159,6 +165,6 @@ class ControlWidgets:
             if handle.visible != vis:
                 handle.visible = vis
             if c.disabled is not None:
-                dis = bool(c.disabled(state))
+                dis = _disabled(c, state)
                 if handle.disabled != dis:
                     handle.disabled = dis

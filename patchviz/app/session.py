@@ -131,7 +131,7 @@ def _fmt(v: float, unit: str = "", digits: int = 4, ref: float = 0.0) -> str:
         return "–"
     if not math.isfinite(v):
         return "∞" if v > 0 else "−∞"
-    s = f"{round_off_to_zero(v, ref):.{digits}g}"  # + 0.0: a negative zero is shown as 0
+    s = f"{round_off_to_zero(v, ref):.{digits}g}"  # a round-off or a negative zero: 0
     return f"{s} {unit}".strip()
 
 
